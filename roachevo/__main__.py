@@ -1,0 +1,5 @@
+"""``python -m roachevo`` entry point."""
+
+from roachevo.cli.app import main
+
+main()
