@@ -1,0 +1,50 @@
+"""The ``roachevo`` command line. Command bodies are one call; heavy imports stay lazy."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from roachevo import __version__
+from roachevo.cli import spec_commands
+from roachevo.cli.console import err
+
+app = typer.Typer(
+    name="roachevo",
+    help="Evolve the leg tips of a small hexapod robot in MuJoCo, from a YAML spec.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode="rich",
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"roachevo {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+) -> None:
+    """roachevo: declarative, reproducible leg-shape evolution for small legged robots."""
+
+
+app.command()(spec_commands.validate)
+app.command()(spec_commands.schema)
+app.command()(spec_commands.init)
+
+
+def main() -> None:
+    """Console entry point: run the app, never show a traceback for an interrupt."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        err.print("interrupted", markup=False)
+        raise SystemExit(130) from None

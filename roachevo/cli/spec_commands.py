@@ -1,0 +1,105 @@
+"""``roachevo validate``, ``roachevo schema`` and ``roachevo init``."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from roachevo.cli.console import err, fail, print_json
+from roachevo.spec.errors import SpecError
+from roachevo.spec.loader import LoadedSpec, load_spec
+from roachevo.spec.schema import SCHEMA_ID, schema_text
+from roachevo.spec.starter import starter_yaml
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a field: key.path=value (repeatable).", metavar="K=V"),
+]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON on stdout.")]
+
+
+def summary(loaded: LoadedSpec) -> str:
+    """One line describing a valid spec."""
+    s = loaded.spec
+    per_gen = s.optimiser.population * s.optimiser.iterations * s.evaluation.episodes
+    return (
+        f"{s.name}: {s.optimiser.kind} on {s.terrain.kind}/{s.path.kind}, "
+        f"{s.evolution.generations} generations x {per_gen} episodes, seed {s.seed}, "
+        f"hash {loaded.hash[:12]}"
+    )
+
+
+def validate(
+    specs: Annotated[list[Path], typer.Argument(help="Spec files to check.", show_default=False)],
+    set_: SetOption = None,
+    resolved: Annotated[
+        bool, typer.Option("--resolved", help="Print the fully resolved spec as YAML on stdout.")
+    ] = False,
+    json_: JsonOption = False,
+) -> None:
+    """Check spec files; list every problem with its line, exit 2 if any file is invalid."""
+    reports: list[dict[str, Any]] = []
+    bad = False
+    for path in specs:
+        try:
+            loaded = load_spec(path, overrides=set_ or [])
+        except SpecError as exc:
+            bad = True
+            err.print(f"[red]x[/red] {path}: {len(exc.problems)} problem(s)")
+            for problem in exc.problems:
+                err.print(f"  {problem}", markup=False)
+            reports.append({"file": str(path), "valid": False, "problems": _json(exc)})
+            continue
+        err.print(f"[green]ok[/green] {path}: ", end="")
+        err.print(summary(loaded), markup=False)
+        reports.append(
+            {"file": str(path), "valid": True, "name": loaded.spec.name, "hash": loaded.hash}
+        )
+        if resolved:
+            typer.echo(loaded.canonical_yaml(), nl=False)
+    if json_:
+        print_json(reports)
+    if bad:
+        raise typer.Exit(2)
+
+
+def _json(exc: SpecError) -> list[dict[str, Any]]:
+    return [
+        {
+            "path": p.path,
+            "line": p.line,
+            "column": p.column,
+            "message": p.message,
+            "origin": p.origin,
+        }
+        for p in exc.problems
+    ]
+
+
+def schema() -> None:
+    """Print the JSON Schema of the spec (for editors and CI checks)."""
+    typer.echo(schema_text(), nl=False)
+
+
+def init(
+    path: Annotated[Path, typer.Argument(help="Where to write the starter spec.")] = Path(
+        "roachevo.yaml"
+    ),
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
+) -> None:
+    """Write a commented starter spec showing every field and its default."""
+    if path.exists() and not force:
+        raise fail([f"{path}: already exists; pass --force to overwrite it"])
+    if path.is_dir():
+        raise fail([f"{path}: is a directory; give a file name such as {path}/spec.yaml"])
+    text = starter_yaml(str(path), SCHEMA_ID)
+    try:
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise fail([f"{path}: cannot write: {exc.strerror}"]) from None
+    err.print(f"wrote {path}; check it with: roachevo validate {path}", markup=False)

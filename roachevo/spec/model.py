@@ -1,0 +1,169 @@
+"""The whole spec of a run and its cross-field rules."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, ValidationInfo, model_validator
+
+from roachevo.spec.base import Seed, SpecModel
+from roachevo.spec.geometry import body_volume, spoke_volume, tip_volume
+from roachevo.spec.robot import RobotSpec, TipSpec
+from roachevo.spec.run import (
+    EvaluationSpec,
+    EvolutionSpec,
+    Optimiser,
+    OutputSpec,
+    ReinforceOptions,
+)
+from roachevo.spec.search import Constraints, DesignSpace, Objective
+from roachevo.spec.world import (
+    Controller,
+    EpisodeSpec,
+    FlatTerrain,
+    Path,
+    PurePursuit,
+    StraightPath,
+    Terrain,
+)
+
+SPEC_VERSION = 1
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$"
+DEFER_CROSS_CHECKS = "defer_cross_checks"
+
+Loc = tuple[str | int, ...]
+Problem = tuple[Loc, str]
+
+
+class Spec(SpecModel):
+    """A roachevo experiment: scenario, design space, objective, optimiser and run settings."""
+
+    version: Literal[1] = Field(1, description="Spec format version.")
+    name: Annotated[str, Field(pattern=NAME_PATTERN)] = Field(
+        "roachevo",
+        description="Run name: letters, digits, '.', '_' and '-', used as the run directory.",
+    )
+    description: str = Field("", max_length=10_000, description="Free text for humans.")
+    seed: Seed = Field(0, description="Run seed: every random draw of the run flows from it.")
+    robot: RobotSpec = Field(default_factory=RobotSpec, description="The hexapod.")
+    terrain: Terrain = Field(default_factory=FlatTerrain, description="Ground to crawl on.")
+    path: Path = Field(default_factory=StraightPath, description="Path drawn on the floor.")
+    episode: EpisodeSpec = Field(default_factory=EpisodeSpec, description="One evaluation.")
+    controller: Controller = Field(default_factory=PurePursuit, description="Path follower.")
+    design_space: DesignSpace = Field(default_factory=DesignSpace, description="Search space.")
+    constraints: Constraints = Field(default_factory=Constraints, description="Feasibility.")
+    objective: Objective = Field(default_factory=Objective, description="What is minimised.")
+    optimiser: Optimiser = Field(
+        default_factory=ReinforceOptions, description="Inner optimiser of each generation."
+    )
+    evolution: EvolutionSpec = Field(default_factory=EvolutionSpec, description="Outer loop.")
+    evaluation: EvaluationSpec = Field(default_factory=EvaluationSpec, description="Execution.")
+    output: OutputSpec = Field(default_factory=OutputSpec, description="Storage.")
+
+    @model_validator(mode="after")
+    def _cross_checks(self, info: ValidationInfo) -> Spec:
+        if info.context and info.context.get(DEFER_CROSS_CHECKS):
+            return self
+        problems = cross_field_problems(self)
+        if problems:
+            raise ValueError("; ".join(f"{_dotted(loc)}: {msg}" for loc, msg in problems))
+        return self
+
+
+def _dotted(loc: Loc) -> str:
+    return ".".join(str(p) for p in loc) or "(root)"
+
+
+def cross_field_problems(spec: Spec) -> list[Problem]:
+    """Rules that span sections, each as ``(location, message)``; empty when all hold."""
+    problems = _initial_design_problems(spec)
+    problems += _satisfiability_problems(spec)
+    return problems
+
+
+def _initial_design_problems(spec: Spec) -> list[Problem]:
+    space = spec.design_space
+    tip = space.initial
+    if not isinstance(tip, TipSpec):
+        return []
+    loc: Loc = ("design_space", "initial")
+    out: list[Problem] = []
+    if tip.primitive not in space.primitives:
+        allowed = ", ".join(space.primitives)
+        out.append((loc + ("primitive",), f"{tip.primitive!r} is not among primitives ({allowed})"))
+    genes = [
+        ("height", tip.height, space.tip_height, "m"),
+        ("mass", tip.mass, space.tip_mass, "kg"),
+        ("spring_constant", tip.spring_constant, space.spring_constant, "N m/rad"),
+    ]
+    if tip.primitive != "sphere":
+        genes.append(("width", tip.tip_width, space.tip_width, "m"))
+    for gene, value, bounds, unit in genes:
+        if not bounds.contains(value):
+            out.append(
+                (loc + (gene,), f"{value:g} {unit} is outside [{bounds.min:g}, {bounds.max:g}]")
+            )
+    if not space.joints.min <= tip.joints <= space.joints.max:
+        out.append(
+            (loc + ("joints",), f"{tip.joints} is outside [{space.joints.min}, {space.joints.max}]")
+        )
+    if not out and spec.constraints.infeasible == "reject":
+        vol, mass = leg_ratios(spec, tip.primitive, tip.height, tip.tip_width, tip.mass, tip.joints)
+        out += _ratio_problems(spec, loc, vol, mass, "the initial design")
+    return out
+
+
+def leg_ratios(
+    spec: Spec, primitive: str, height: float, width: float, mass: float, joints: int
+) -> tuple[float, float]:
+    """Volume and mass of one redesigned leg relative to the body's [-]."""
+    tip = tip_volume(primitive, height, width)
+    return leg_volume_ratio(spec, tip, joints), leg_mass_ratio(spec, mass)
+
+
+def leg_volume_ratio(spec: Spec, tip_vol: float, joints: int) -> float:
+    """(spoke + tip volume) of one redesigned leg / body volume [-]; joints lengthen the spoke."""
+    robot = spec.robot
+    reach = robot.leg.length + joints * robot.leg.joint_spacing
+    body = body_volume(robot.body.length, robot.body.width, robot.body.height)
+    return (spoke_volume(reach, robot.leg.radius) + tip_vol) / body
+
+
+def leg_mass_ratio(spec: Spec, tip_mass: float) -> float:
+    """(spoke + tip mass) of one redesigned leg / body mass [-]."""
+    return (spec.robot.leg.mass + tip_mass) / spec.robot.body.mass
+
+
+def _ratio_problems(spec: Spec, loc: Loc, vol: float, mass: float, what: str) -> list[Problem]:
+    limits = spec.constraints
+    out: list[Problem] = []
+    if vol >= limits.max_leg_volume_ratio:
+        excess = vol - limits.max_leg_volume_ratio
+        out.append(
+            (
+                loc,
+                f"{what} has leg volume ratio {vol:.4f} >= max_leg_volume_ratio "
+                f"{limits.max_leg_volume_ratio:g} (over by {excess:.4f})",
+            )
+        )
+    if mass >= limits.max_leg_mass_ratio:
+        excess = mass - limits.max_leg_mass_ratio
+        out.append(
+            (
+                loc,
+                f"{what} has leg mass ratio {mass:.4f} >= max_leg_mass_ratio "
+                f"{limits.max_leg_mass_ratio:g} (over by {excess:.4f})",
+            )
+        )
+    return out
+
+
+def _satisfiability_problems(spec: Spec) -> list[Problem]:
+    """A design space whose smallest, lightest design already breaks a constraint."""
+    space = spec.design_space
+    h, w = space.tip_height.min, space.tip_width.min
+    smallest = min(tip_volume(p, h, h if p == "sphere" else w) for p in space.primitives)
+    vol = leg_volume_ratio(spec, smallest, space.joints.min)
+    mass = leg_mass_ratio(spec, space.tip_mass.min)
+    what = "even the smallest, lightest design in the space"
+    return _ratio_problems(spec, ("design_space",), vol, mass, what)

@@ -1,0 +1,173 @@
+"""The ``optimiser``, ``evolution``, ``evaluation`` and ``output`` sections: how a run runs."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from roachevo.spec.base import SpecModel
+
+Count = Annotated[int, Field(ge=1, le=100_000)]
+Hidden = Annotated[list[Annotated[int, Field(ge=1, le=4096)]], Field(max_length=8)]
+
+
+class _Budget(SpecModel):
+    """Evaluation budget shared by every optimiser, so curves compare at equal cost."""
+
+    population: Count = Field(16, description="Designs evaluated per iteration [-].")
+    iterations: Count = Field(
+        4, description="Ask/tell iterations per generation, starting at the candidate [-]."
+    )
+
+    @property
+    def evaluations_per_generation(self) -> int:
+        """Designs evaluated per generation (episodes multiply this)."""
+        return self.population * self.iterations
+
+
+class _PolicyGradient(_Budget):
+    learning_rate: Annotated[float, Field(gt=0, le=10)] = Field(
+        0.05, description="Adam step size of the policy (Eq. 3.7) [-]."
+    )
+    hidden_sizes: Hidden = Field(
+        default_factory=lambda: [32], description="Hidden layer widths of the policy network."
+    )
+    init_std: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.1, description="Initial std of the Gaussian genes, in normalised units [-]."
+    )
+    rank_shaping: bool = Field(
+        False, description="Replace returns by centred ranks (off = the report's estimator)."
+    )
+    antithetic: bool = Field(
+        False, description="Sample mirrored pairs of designs (off = the report's sampler)."
+    )
+
+
+class ReinforceOptions(_PolicyGradient):
+    """REINFORCE over designs (report 3.5, Eqs. 3.4-3.7)."""
+
+    kind: Literal["reinforce"] = Field("reinforce", description="Optimiser kind.")
+    baseline: bool = Field(
+        False, description="Subtract the population's mean return (off = Eq. 3.6 literally)."
+    )
+
+
+class ActorCriticOptions(_PolicyGradient):
+    """Actor-critic: the REINFORCE actor with a learned value baseline (report 3.6, Eq. 3.8)."""
+
+    kind: Literal["actor_critic"] = Field("actor_critic", description="Optimiser kind.")
+    critic_learning_rate: Annotated[float, Field(gt=0, le=10)] = Field(
+        0.01, description="Adam step size of the critic V(s) [-]."
+    )
+    discount: Annotated[float, Field(ge=0, le=1)] = Field(
+        1.0, description="Discount factor gamma of Eq. 3.8 over iterations [-]."
+    )
+
+
+class HillClimbOptions(_Budget):
+    """Hill climbing, the report's baseline: keep the best of a neighbourhood."""
+
+    kind: Literal["hill_climb"] = Field("hill_climb", description="Optimiser kind.")
+    step_size: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.1, description="Std of the neighbour perturbation, in normalised units [-]."
+    )
+
+
+class GeneticOptions(_Budget):
+    """Algorithm 1 of the report: keep the best parents, mutate them into a new population."""
+
+    kind: Literal["genetic"] = Field("genetic", description="Optimiser kind.")
+    parents: Count = Field(4, description="Best designs kept as parents each iteration [-].")
+    mutation_scale: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.1, description="Std of the Gaussian mutation, in normalised units [-]."
+    )
+    flip_probability: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.1, description="Probability that a categorical gene is redrawn [-]."
+    )
+
+    @model_validator(mode="after")
+    def _parents_fit(self) -> GeneticOptions:
+        if self.parents > self.population:
+            raise ValueError(
+                f"parents ({self.parents}) cannot exceed population ({self.population})"
+            )
+        return self
+
+
+class CmaesOptions(_Budget):
+    """CMA-ES (the ``cma`` library) over the continuous genes, categorical genes relaxed."""
+
+    kind: Literal["cmaes"] = Field("cmaes", description="Optimiser kind.")
+    sigma0: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.2, description="Initial step size, in normalised units [-]."
+    )
+
+
+class RandomOptions(_Budget):
+    """Uniform random search: the sanity floor every method must beat."""
+
+    kind: Literal["random"] = Field("random", description="Optimiser kind.")
+
+
+Optimiser = Annotated[
+    ReinforceOptions
+    | ActorCriticOptions
+    | HillClimbOptions
+    | GeneticOptions
+    | CmaesOptions
+    | RandomOptions,
+    Field(discriminator="kind"),
+]
+
+
+class MutationSpec(SpecModel):
+    """The mutation that turns a generation's best design into the next candidate."""
+
+    continuous_scale: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.05, description="Std of the Gaussian on continuous genes, in normalised units [-]."
+    )
+    categorical_flip: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.1, description="Probability that each categorical gene is redrawn [-]."
+    )
+
+
+class EvolutionSpec(SpecModel):
+    """The outer loop, Algorithm 2 of the report."""
+
+    generations: Annotated[int, Field(ge=1, le=100_000)] = Field(
+        50, description="Generations G [-]."
+    )
+    mutation: MutationSpec = Field(default_factory=MutationSpec, description="Mutation.")
+
+
+class EvaluationSpec(SpecModel):
+    """How and where designs are evaluated."""
+
+    episodes: Annotated[int, Field(ge=1, le=1000)] = Field(
+        1, description="Episodes per design, each with its own seed; metrics are averaged."
+    )
+    backend: Literal["serial", "process", "ray"] = Field(
+        "serial", description="Where evaluations run."
+    )
+    workers: Annotated[int, Field(ge=1, le=4096)] | None = Field(
+        None, description="Parallel workers (process/ray); null = number of CPUs."
+    )
+    address: str | None = Field(
+        None, description="Ray cluster address ('auto', 'ray://host:port'); ray backend only."
+    )
+
+    @model_validator(mode="after")
+    def _address_needs_ray(self) -> EvaluationSpec:
+        if self.address is not None and self.backend != "ray":
+            raise ValueError(f"address is only used by backend 'ray', not {self.backend!r}")
+        return self
+
+
+class OutputSpec(SpecModel):
+    """Where the run is stored."""
+
+    runs_dir: str = Field("runs", min_length=1, description="Directory that holds run dirs.")
+    checkpoint_every: Annotated[int, Field(ge=1, le=100_000)] = Field(
+        1, description="Write a checkpoint every N generations [-]."
+    )

@@ -1,0 +1,136 @@
+"""The ``design_space``, ``constraints`` and ``objective`` sections: what is searched, how."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import Discriminator, Field, Tag, field_validator
+
+from roachevo.spec.base import PRIMITIVES, IntRange, PositiveRange, Primitive, SpecModel
+from roachevo.spec.robot import TipSpec
+
+METRICS = (
+    "deviation",
+    "normalized_deviation",
+    "cost_of_transport",
+    "cross_track_error",
+    "progress",
+)
+Metric = Literal[
+    "deviation", "normalized_deviation", "cost_of_transport", "cross_track_error", "progress"
+]
+
+
+def _initial_tag(value: Any) -> str:
+    return "values" if isinstance(value, (dict, TipSpec)) else "name"
+
+
+InitialDesign = Annotated[
+    Annotated[Literal["random", "standard"], Tag("name")] | Annotated[TipSpec, Tag("values")],
+    Discriminator(
+        _initial_tag,
+        custom_error_type="initial_design",
+        custom_error_message="expected 'random', 'standard' or a mapping of tip values",
+    ),
+]
+
+
+def _range(lo: float, hi: float) -> PositiveRange:
+    return PositiveRange(min=lo, max=hi)
+
+
+class DesignSpace(SpecModel):
+    """Bounds of the tip genes of the redesigned legs, and where the search starts."""
+
+    tip_height: PositiveRange = Field(
+        default_factory=lambda: _range(0.004, 0.05),
+        description="Tip extent along the leg [m] (sphere: diameter).",
+    )
+    tip_width: PositiveRange = Field(
+        default_factory=lambda: _range(0.004, 0.05),
+        description="Tip cross-section: cube side, cylinder diameter [m] (unused by spheres).",
+    )
+    tip_mass: PositiveRange = Field(
+        default_factory=lambda: _range(0.001, 0.05), description="Tip mass [kg]."
+    )
+    spring_constant: PositiveRange = Field(
+        default_factory=lambda: _range(0.01, 1.0),
+        description="Rotational stiffness of each compliant joint [N m/rad].",
+    )
+    primitives: Annotated[list[Primitive], Field(min_length=1)] = Field(
+        default_factory=lambda: list(PRIMITIVES), description="Allowed tip shapes."
+    )
+    joints: IntRange = Field(
+        default_factory=IntRange, description="Allowed numbers of compliant joints per leg."
+    )
+    initial: InitialDesign = Field(
+        "random",
+        description=(
+            "Starting design: 'random' (drawn from the run seed), 'standard' (the robot's "
+            "standard tip) or explicit tip values."
+        ),
+    )
+
+    @field_validator("primitives")
+    @classmethod
+    def _unique_primitives(cls, prims: list[str]) -> list[str]:
+        if len(set(prims)) != len(prims):
+            raise ValueError("each primitive may be listed once")
+        return prims
+
+
+class Constraints(SpecModel):
+    """Feasibility of a design, checked from geometry before any simulation (report 3.3)."""
+
+    max_leg_volume_ratio: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.25, description="Largest allowed volume of one redesigned leg / body volume [-]."
+    )
+    max_leg_mass_ratio: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.20, description="Largest allowed mass of one redesigned leg / body mass [-]."
+    )
+    infeasible: Literal["reject", "penalty", "repair"] = Field(
+        "reject",
+        description=(
+            "What to do with an infeasible design: 'reject' and resample it, add a 'penalty' to "
+            "its objective, or 'repair' it by projection onto the feasible set."
+        ),
+    )
+    penalty: Annotated[float, Field(gt=0)] = Field(
+        100.0, description="Objective added per unit of ratio violation under 'penalty' [-]."
+    )
+    max_resamples: Annotated[int, Field(ge=1, le=100_000)] = Field(
+        1000, description="Resampling attempts per design under 'reject' before giving up."
+    )
+
+
+class ObjectiveTerm(SpecModel):
+    """One weighted metric of the objective (lower is better)."""
+
+    metric: Metric = Field(description="Metric name (see docs/metrics.md).")
+    weight: Annotated[float, Field(gt=0, le=1e6)] = Field(
+        description="Multiplier of the metric in the weighted sum [1/metric unit]."
+    )
+
+
+def _thesis_objective() -> list[ObjectiveTerm]:
+    return [
+        ObjectiveTerm(metric="cost_of_transport", weight=0.025),
+        ObjectiveTerm(metric="deviation", weight=1.0),
+    ]
+
+
+class Objective(SpecModel):
+    """The minimised objective: a weighted sum of metrics (report: 0.025 CoT + 1.0 Eq. 3.1)."""
+
+    terms: Annotated[list[ObjectiveTerm], Field(min_length=1)] = Field(
+        default_factory=_thesis_objective, description="Weighted metrics, summed."
+    )
+
+    @field_validator("terms")
+    @classmethod
+    def _unique_metrics(cls, terms: list[ObjectiveTerm]) -> list[ObjectiveTerm]:
+        names = [t.metric for t in terms]
+        dupes = sorted({n for n in names if names.count(n) > 1})
+        if dupes:
+            raise ValueError(f"each metric may appear once; repeated: {', '.join(dupes)}")
+        return terms

@@ -1,0 +1,165 @@
+"""The ``terrain``, ``path``, ``episode`` and ``controller`` sections: the scenario."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import Field, field_validator
+
+from roachevo.spec.base import NonNegative, Seed, SpecModel
+
+Friction = Annotated[float, Field(gt=0, le=5)]
+
+
+class FlatTerrain(SpecModel):
+    """A flat plane."""
+
+    kind: Literal["flat"] = Field("flat", description="Terrain kind.")
+    friction: Friction = Field(0.8, description="Sliding friction coefficient [-].")
+
+
+class HillsTerrain(SpecModel):
+    """A heightfield of smooth random hills, generated from its own seed."""
+
+    kind: Literal["hills"] = Field("hills", description="Terrain kind.")
+    amplitude: Annotated[float, Field(gt=0, le=0.2)] = Field(
+        0.01, description="Peak height of the hills above the mean level [m]."
+    )
+    wavelength: Annotated[float, Field(gt=0.02, le=10)] = Field(
+        0.3, description="Typical distance between neighbouring hill crests [m]."
+    )
+    size: Annotated[float, Field(gt=0.2, le=50)] = Field(
+        4.0, description="Side length of the square heightfield, centred on the start [m]."
+    )
+    seed: Seed = Field(0, description="Seed of the hill pattern, independent of the run seed.")
+    friction: Friction = Field(0.8, description="Sliding friction coefficient [-].")
+
+
+Terrain = Annotated[FlatTerrain | HillsTerrain, Field(discriminator="kind")]
+
+
+class StraightPath(SpecModel):
+    """A straight line from the start."""
+
+    kind: Literal["straight"] = Field("straight", description="Path kind.")
+    length: Annotated[float, Field(gt=0, le=100)] = Field(1.0, description="Path length [m].")
+    heading: Annotated[float, Field(ge=-180, le=180)] = Field(
+        0.0, description="Direction of the line, counter-clockwise from +x [deg]."
+    )
+
+
+class ArcPath(SpecModel):
+    """A circular arc; a positive angle turns left, a negative one right."""
+
+    kind: Literal["arc"] = Field("arc", description="Path kind.")
+    radius: Annotated[float, Field(gt=0.05, le=100)] = Field(0.5, description="Arc radius [m].")
+    angle: Annotated[float, Field(ge=-360, le=360)] = Field(
+        90.0, description="Turned angle, positive = left (counter-clockwise) [deg]."
+    )
+
+    @field_validator("angle")
+    @classmethod
+    def _nonzero(cls, angle: float) -> float:
+        if angle == 0:
+            raise ValueError("an arc needs a non-zero angle; use kind: straight for a line")
+        return angle
+
+
+class SCurvePath(SpecModel):
+    """A sine wave ``y = amplitude * sin(2 pi x / wavelength)`` of a given arc length."""
+
+    kind: Literal["s_curve"] = Field("s_curve", description="Path kind.")
+    amplitude: Annotated[float, Field(gt=0, le=10)] = Field(
+        0.1, description="Lateral amplitude of the wave [m]."
+    )
+    wavelength: Annotated[float, Field(gt=0.05, le=100)] = Field(
+        1.0, description="Wavelength of the wave along x [m]."
+    )
+    length: Annotated[float, Field(gt=0, le=100)] = Field(
+        1.5, description="Arc length of the path [m]."
+    )
+
+
+Point = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+
+class WaypointsPath(SpecModel):
+    """A smoothed curve through ``(x, y)`` waypoints, translated to start at the origin."""
+
+    kind: Literal["waypoints"] = Field("waypoints", description="Path kind.")
+    points: Annotated[list[Point], Field(min_length=2, max_length=10_000)] = Field(
+        description="Waypoints as [x, y] pairs [m]."
+    )
+    smoothing: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.5, description="0 = straight segments, 1 = smoothest curve [-]."
+    )
+
+    @field_validator("points")
+    @classmethod
+    def _distinct(cls, points: list[list[float]]) -> list[list[float]]:
+        for i in range(1, len(points)):
+            if math.dist(points[i - 1], points[i]) < 1e-9:
+                raise ValueError(f"waypoints {i - 1} and {i} coincide")
+        return points
+
+
+Path = Annotated[StraightPath | ArcPath | SCurvePath | WaypointsPath, Field(discriminator="kind")]
+
+
+class EpisodeSpec(SpecModel):
+    """Length and time step of one evaluation episode (report: 800 steps of 3 ms)."""
+
+    steps: Annotated[int, Field(ge=1, le=1_000_000)] = Field(
+        800, description="Control steps per episode [-]."
+    )
+    control_timestep: Annotated[float, Field(gt=0, le=0.1)] = Field(
+        0.003, description="Duration of one control step [s]."
+    )
+    substeps: Annotated[int, Field(ge=1, le=100)] = Field(
+        3, description="Physics steps per control step; physics step = control_timestep/substeps."
+    )
+
+    @property
+    def duration(self) -> float:
+        """Simulated time of one episode [s]."""
+        return self.steps * self.control_timestep
+
+
+class PurePursuit(SpecModel):
+    """Steer towards a look-ahead point on the path (full knowledge of the path)."""
+
+    kind: Literal["pure_pursuit"] = Field("pure_pursuit", description="Controller kind.")
+    lookahead: Annotated[float, Field(gt=0, le=2)] = Field(
+        0.08, description="Distance along the path to the aimed-at point [m]."
+    )
+    gain: NonNegative = Field(
+        1.5, description="Steering command per radian of heading error [1/rad]."
+    )
+    max_steer: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.6, description="Saturation of the left/right speed difference [-, fraction of speed]."
+    )
+
+
+class LineSensor(SpecModel):
+    """Emulates the report's vision line follower: sees the painted line only in a window."""
+
+    kind: Literal["line_sensor"] = Field("line_sensor", description="Controller kind.")
+    window_ahead: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.06, description="Distance of the sensing window's centre ahead of the body centre [m]."
+    )
+    window_width: Annotated[float, Field(gt=0, le=2)] = Field(
+        0.08, description="Width of the sensing window across the body [m]."
+    )
+    noise: NonNegative = Field(
+        0.0, le=0.5, description="Standard deviation of the sensed line offset [m]."
+    )
+    gain: NonNegative = Field(
+        12.0, description="Steering command per metre of sensed line offset [1/m]."
+    )
+    max_steer: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.6, description="Saturation of the left/right speed difference [-, fraction of speed]."
+    )
+
+
+Controller = Annotated[PurePursuit | LineSensor, Field(discriminator="kind")]
