@@ -11,6 +11,9 @@ import pytest
 from .conftest import ROOT
 
 
+TREES = [name for name in ("roachevo", "tests", "bench") if (ROOT / name).is_dir()]
+
+
 def _run(*cmd: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
 
@@ -19,9 +22,9 @@ def _run(*cmd: str) -> subprocess.CompletedProcess[str]:
 def test_ruff_check_and_format() -> None:
     ruff = shutil.which("ruff")
     assert ruff, "ruff is part of the [test] extra"
-    check = _run(ruff, "check", "roachevo", "tests", "bench")
+    check = _run(ruff, "check", *TREES)
     assert check.returncode == 0, check.stdout + check.stderr
-    fmt = _run(ruff, "format", "--check", "roachevo", "tests", "bench")
+    fmt = _run(ruff, "format", "--check", *TREES)
     assert fmt.returncode == 0, fmt.stdout + fmt.stderr
 
 
