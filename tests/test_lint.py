@@ -10,7 +10,6 @@ import pytest
 
 from .conftest import ROOT
 
-
 TREES = [name for name in ("roachevo", "tests", "bench") if (ROOT / name).is_dir()]
 
 

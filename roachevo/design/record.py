@@ -1,0 +1,102 @@
+"""The design record: the leg-tip design vector in SI units, as users see it.
+
+A :class:`Design` describes the tip of each redesigned leg (thesis section 3.3): its primitive
+shape, size, mass, the stiffness of its compliant hinge(s) and the number of such hinges.
+It is a plain frozen dataclass; the YAML spec models are adapted to it elsewhere.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Literal, get_args
+
+Primitive = Literal["cube", "cylinder", "sphere"]
+PRIMITIVES: tuple[str, ...] = get_args(Primitive)
+MAX_JOINTS = 3
+
+
+def tip_volume(primitive: str, height: float, width: float) -> float:
+    """Volume of a tip in m^3.
+
+    cube: a box ``height`` (along the leg) x ``width`` x ``width``; cylinder: diameter
+    ``width``, axis along the leg, length ``height``; sphere: diameter ``height``.
+    """
+    if primitive == "cube":
+        return height * width * width
+    if primitive == "cylinder":
+        return math.pi * width * width * height / 4.0
+    if primitive == "sphere":
+        return math.pi * height**3 / 6.0
+    raise ValueError(f"unknown primitive {primitive!r}; expected one of {PRIMITIVES}")
+
+
+def _positive_finite(name: str, value: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Design:
+    """Tip design of each redesigned leg (both front legs identical), SI units.
+
+    Attributes:
+        primitive: tip shape, ``"cube"``, ``"cylinder"`` or ``"sphere"``.
+        height: extent of the tip along the leg (m).
+        width: cube: side of the square cross-section; cylinder: diameter; sphere: diameter
+            (``height == width`` is enforced) (m).
+        mass: mass of the tip (kg).
+        spring_constant: stiffness of each compliant hinge (N m/rad); unused when
+            ``joints == 0`` but still validated.
+        joints: number of compliant hinges in the leg, 0 (rigid tip) to 3.
+    """
+
+    primitive: Primitive = "cylinder"
+    height: float = 0.008
+    width: float = 0.008
+    mass: float = 0.002
+    spring_constant: float = 0.05
+    joints: int = 0
+
+    def __post_init__(self) -> None:
+        if self.primitive not in PRIMITIVES:
+            raise ValueError(f"primitive must be one of {PRIMITIVES}, got {self.primitive!r}")
+        for name in ("height", "width", "mass", "spring_constant"):
+            _positive_finite(name, getattr(self, name))
+        if self.primitive == "sphere" and not math.isclose(
+            self.height, self.width, rel_tol=1e-9, abs_tol=1e-12
+        ):
+            raise ValueError(
+                f"a sphere needs height == width (its diameter), got {self.height} != {self.width}"
+            )
+        if isinstance(self.joints, bool) or not isinstance(self.joints, int):
+            raise ValueError(f"joints must be an int, got {self.joints!r}")
+        if not 0 <= self.joints <= MAX_JOINTS:
+            raise ValueError(f"joints must be in 0..{MAX_JOINTS}, got {self.joints}")
+
+    @property
+    def volume(self) -> float:
+        """Tip volume in m^3 (see :func:`tip_volume`)."""
+        return tip_volume(self.primitive, self.height, self.width)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-serialisable dict of the fields."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Design:
+        """Inverse of :meth:`to_dict`; unknown keys raise ``ValueError``."""
+        unknown = set(data) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown Design fields: {sorted(unknown)}")
+        kwargs = dict(data)
+        for name in ("height", "width", "mass", "spring_constant"):
+            if (
+                name in kwargs
+                and isinstance(kwargs[name], int)
+                and not isinstance(kwargs[name], bool)
+            ):
+                kwargs[name] = float(kwargs[name])
+        return cls(**kwargs)

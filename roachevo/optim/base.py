@@ -1,0 +1,144 @@
+"""The ask/tell contract every optimiser follows, and the registry of optimisers.
+
+An optimiser searches over :class:`~roachevo.design.genome.Genome` vectors only: it never sees
+the simulator, files or the console. Lower objective values are better.
+
+Call order, once per generation of the outer loop (Algorithm 2 of the report)::
+
+    opt.start(candidate)              # centre the search on the generation's candidate
+    for _ in range(options.iterations):
+        genomes = opt.ask()           # exactly options.population genomes
+        opt.tell(genomes, objectives) # the same genomes, one objective each (math.inf = failed)
+    best, value = opt.best()          # best genome told since start()
+
+``state_dict()`` may be called between any two calls; ``load_state_dict(opt.state_dict())`` on
+a freshly constructed optimiser with the same arguments must make it continue exactly as the
+original would (same asks, same bests). State dicts hold only JSON-compatible values, numpy
+arrays and torch tensors, never pickled objects.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from roachevo.design.genome import Genome
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """What an optimiser knows of the design space: gene counts only."""
+
+    n_cont: int
+    cat_sizes: tuple[int, ...]
+
+
+class Optimiser(ABC):
+    """Base class: public methods do the bookkeeping, ``_ask``/``_tell`` hold the algorithm."""
+
+    kind: str = ""
+
+    def __init__(self, space: SearchSpace, options: Any, seed: int):
+        self.space = space
+        self.options = options
+        self.population: int = options.population
+        self.rng = np.random.default_rng(seed)
+        self._pending: list[Genome] | None = None
+        self._best: tuple[Genome, float] | None = None
+
+    def start(self, candidate: Genome) -> None:
+        """Begin a generation centred on ``candidate``; forgets the previous best."""
+        self._pending = None
+        self._best = None
+        self._start(candidate)
+
+    def ask(self) -> list[Genome]:
+        """Exactly ``population`` genomes to evaluate next."""
+        if self._pending is not None:
+            raise RuntimeError("ask() called twice without tell()")
+        genomes = self._ask()
+        if len(genomes) != self.population:
+            raise AssertionError(f"{self.kind} asked {len(genomes)} != {self.population}")
+        self._pending = genomes
+        return genomes
+
+    def tell(self, genomes: Sequence[Genome], objectives: Sequence[float]) -> None:
+        """Report the objectives (lower is better; ``math.inf`` = failed) of the last ask."""
+        if self._pending is None or list(genomes) != self._pending:
+            raise RuntimeError("tell() must receive exactly the genomes of the last ask()")
+        values = [float(v) if math.isfinite(v) else math.inf for v in objectives]
+        if len(values) != len(genomes):
+            raise ValueError(f"{len(genomes)} genomes but {len(values)} objectives")
+        for genome, value in zip(genomes, values, strict=True):
+            if self._best is None or value < self._best[1]:
+                self._best = (genome, value)
+        self._pending = None
+        self._tell(list(genomes), values)
+
+    def best(self) -> tuple[Genome, float]:
+        """The best genome told since :meth:`start` and its objective."""
+        if self._best is None:
+            raise RuntimeError("best() before any tell()")
+        return self._best
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue exactly: RNG state, best, algorithm state."""
+        best = None if self._best is None else [self._best[0].to_list(), self._best[1]]
+        return {
+            "kind": self.kind,
+            "rng": self.rng.bit_generator.state,
+            "best": best,
+            "pending": None if self._pending is None else [g.to_list() for g in self._pending],
+            "algorithm": self._state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore a :meth:`state_dict` of an optimiser built with the same arguments."""
+        if state.get("kind") != self.kind:
+            raise ValueError(f"state of a {state.get('kind')!r} optimiser, not {self.kind!r}")
+        self.rng.bit_generator.state = state["rng"]
+        best = state["best"]
+        n = self.space.n_cont
+        self._best = None if best is None else (Genome.from_list(best[0], n), float(best[1]))
+        pending = state["pending"]
+        self._pending = None if pending is None else [Genome.from_list(g, n) for g in pending]
+        self._load(state["algorithm"])
+
+    @abstractmethod
+    def _start(self, candidate: Genome) -> None: ...
+
+    @abstractmethod
+    def _ask(self) -> list[Genome]: ...
+
+    @abstractmethod
+    def _tell(self, genomes: list[Genome], objectives: list[float]) -> None: ...
+
+    @abstractmethod
+    def _state(self) -> dict[str, Any]: ...
+
+    @abstractmethod
+    def _load(self, state: dict[str, Any]) -> None: ...
+
+
+Factory = Callable[[SearchSpace, Any, int], Optimiser]
+_REGISTRY: dict[str, type[Optimiser]] = {}
+
+
+def register(cls: type[Optimiser]) -> type[Optimiser]:
+    """Class decorator: add an optimiser under its ``kind``; duplicate kinds are refused."""
+    if not cls.kind:
+        raise ValueError(f"{cls.__name__} has no kind")
+    if cls.kind in _REGISTRY:
+        raise ValueError(f"an optimiser named {cls.kind!r} is already registered")
+    _REGISTRY[cls.kind] = cls
+    return cls
+
+
+def registered() -> dict[str, type[Optimiser]]:
+    """The registered optimiser classes by kind (a copy)."""
+    return dict(_REGISTRY)
