@@ -84,7 +84,7 @@ def test_discriminated_union_rejects_foreign_option() -> None:
 
 def test_genetic_parents_cannot_exceed_population() -> None:
     with pytest.raises(ValidationError, match="parents"):
-        Spec.model_validate({"optimiser": {"kind": "genetic", "population": 4, "parents": 5}})
+        Spec.model_validate({"optimiser": {"kind": "genetic", "population": 4, "parents": 4}})
 
 
 def test_address_only_for_ray() -> None:

@@ -88,9 +88,10 @@ class GeneticOptions(_Budget):
 
     @model_validator(mode="after")
     def _parents_fit(self) -> GeneticOptions:
-        if self.parents > self.population:
+        if self.parents >= self.population:
             raise ValueError(
-                f"parents ({self.parents}) cannot exceed population ({self.population})"
+                f"parents ({self.parents}) must be fewer than population ({self.population}), "
+                "or no mutant is ever made"
             )
         return self
 
@@ -99,6 +100,9 @@ class CmaesOptions(_Budget):
     """CMA-ES (the ``cma`` library) over the continuous genes, categorical genes relaxed."""
 
     kind: Literal["cmaes"] = Field("cmaes", description="Optimiser kind.")
+    population: Annotated[int, Field(ge=3, le=100_000)] = Field(
+        16, description="Designs evaluated per iteration (CMA-ES needs at least 3) [-]."
+    )
     sigma0: Annotated[float, Field(gt=0, le=1)] = Field(
         0.2, description="Initial step size, in normalised units [-]."
     )
@@ -155,6 +159,13 @@ class EvaluationSpec(SpecModel):
     )
     address: str | None = Field(
         None, description="Ray cluster address ('auto', 'ray://host:port'); ray backend only."
+    )
+    min_progress: Annotated[float, Field(ge=0, le=100)] = Field(
+        0.05,
+        description=(
+            "Distance along the path an episode must cover to count [m]; a robot that does not "
+            "walk (tips off the floor, stuck) is a failed evaluation, never a good score."
+        ),
     )
 
     @model_validator(mode="after")

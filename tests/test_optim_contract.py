@@ -1,0 +1,238 @@
+"""One contract suite that every registered optimiser must pass (optuna-style)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_args
+
+import numpy as np
+import pytest
+import torch
+from pydantic import TypeAdapter
+
+from roachevo.design.genome import Genome, reflect
+from roachevo.optim import Optimiser, SearchSpace, create, registered
+from roachevo.spec import run as run_spec
+
+SPACE = SearchSpace(4, (3, 3))
+TARGET = np.array([0.7, 0.3, 0.8, 0.6])
+TARGET_CAT = (2, 1)
+CANDIDATE = Genome(np.array([0.2, 0.8, 0.2, 0.1]), (0, 0))
+KINDS = sorted(registered())
+MODELS = get_args(get_args(run_spec.Optimiser)[0])
+SPEC_KINDS = {get_args(m.model_fields["kind"].annotation)[0] for m in MODELS}
+ADAPTER: TypeAdapter[Any] = TypeAdapter(run_spec.Optimiser)
+
+
+def options(kind: str, population: int = 6, iterations: int = 3) -> Any:
+    """The spec's options of ``kind``: defaults except the budget."""
+    return ADAPTER.validate_python(
+        {"kind": kind, "population": population, "iterations": iterations}
+    )
+
+
+def objective(genome: Genome) -> float:
+    """Squared distance of the reflected continuous genes to TARGET + 0.5 per wrong choice."""
+    wrong = sum(a != b for a, b in zip(genome.cat, TARGET_CAT, strict=True))
+    return float(np.sum((reflect(genome.cont) - TARGET) ** 2)) + 0.5 * wrong
+
+
+def failing(genome: Genome) -> float:
+    """The objective, but evaluations fail (inf) in a third of the box."""
+    return math.inf if reflect(genome.cont)[0] > 0.66 else objective(genome)
+
+
+def calls(generations: int, iterations: int) -> Iterator[str]:
+    for _ in range(generations):
+        yield "start"
+        for _ in range(iterations):
+            yield "ask"
+            yield "tell"
+
+
+@dataclass
+class Driver:
+    """Algorithm 2 around an optimiser, one call at a time; logs every ask and best."""
+
+    objective: Callable[[Genome], float] = objective
+    asked: list[Genome] = field(default_factory=list)
+    started: bool = False
+    log: list[Any] = field(default_factory=list)
+
+    def step(self, opt: Optimiser, call: str) -> None:
+        if call == "start":  # the next candidate is the previous generation's best
+            opt.start(opt.best()[0] if self.started else CANDIDATE)
+            self.started = True
+        elif call == "ask":
+            self.asked = opt.ask()
+            self.log.append([g.to_list() for g in self.asked])
+        else:
+            opt.tell(self.asked, [self.objective(g) for g in self.asked])
+            genome, value = opt.best()
+            self.log.append([genome.to_list(), value])
+
+
+def play(kind: str, seed: int, generations: int = 2, **budget: int) -> list[Any]:
+    opts = options(kind, **budget)
+    opt, driver = create(SPACE, opts, seed), Driver()
+    for call in calls(generations, opts.iterations):
+        driver.step(opt, call)
+    return driver.log
+
+
+def test_every_spec_kind_is_registered() -> None:
+    assert set(KINDS) == SPEC_KINDS
+    assert len(KINDS) >= 6
+    for kind in KINDS:
+        assert registered()[kind].kind == kind
+        assert type(create(SPACE, options(kind), 0)).kind == kind
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_ask_returns_population_valid_genomes(kind: str) -> None:
+    opt = create(SPACE, options(kind, population=7), 0)
+    opt.start(CANDIDATE)
+    for _ in range(3):
+        genomes = opt.ask()
+        assert len(genomes) == 7
+        for g in genomes:
+            assert g.cont.shape == (SPACE.n_cont,) and np.isfinite(g.cont).all()
+            assert len(g.cat) == len(SPACE.cat_sizes)
+            pairs = zip(g.cat, SPACE.cat_sizes, strict=True)
+            assert all(isinstance(i, int) and 0 <= i < n for i, n in pairs)
+        opt.tell(genomes, [objective(g) for g in genomes])
+    genome, value = opt.best()
+    assert value == objective(genome)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_misuse_raises(kind: str) -> None:
+    opt = create(SPACE, options(kind), 0)
+    opt.start(CANDIDATE)
+    genomes = opt.ask()
+    with pytest.raises(RuntimeError):
+        opt.ask()
+    other = [Genome(g.cont + 0.01, g.cat) for g in genomes]
+    with pytest.raises(RuntimeError):
+        opt.tell(other, [1.0] * len(other))
+    with pytest.raises(RuntimeError):
+        opt.tell(genomes[:-1], [1.0] * (len(genomes) - 1))
+    with pytest.raises(ValueError):
+        opt.tell(genomes, [1.0])
+    with pytest.raises(RuntimeError):
+        create(SPACE, options(kind), 0).ask()  # before start()
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_same_seed_same_run_and_different_seeds_differ(kind: str) -> None:
+    first = play(kind, seed=3)
+    assert play(kind, seed=3) == first
+    assert play(kind, seed=4) != first
+
+
+CUTS = {"after a tell": 3, "between ask and tell": 4, "before start": 7, "mid generation 2": 10}
+
+
+@pytest.mark.parametrize("cut", CUTS.values(), ids=list(CUTS))
+@pytest.mark.parametrize("kind", KINDS)
+def test_state_round_trip_through_a_file(kind: str, cut: int, tmp_path: Path) -> None:
+    opts = options(kind)
+    schedule = list(calls(2, opts.iterations))
+    reference = Driver(failing)
+    opt = create(SPACE, opts, 5)
+    for call in schedule:
+        reference.step(opt, call)
+
+    resumed = Driver(failing)
+    opt = create(SPACE, opts, 5)
+    for call in schedule[:cut]:
+        resumed.step(opt, call)
+    torch.save(opt.state_dict(), tmp_path / "state.pt")
+    opt = create(SPACE, opts, 99)  # a different seed: everything must come from the state
+    opt.load_state_dict(torch.load(tmp_path / "state.pt", weights_only=True))
+    for call in schedule[cut:]:
+        resumed.step(opt, call)
+    assert resumed.log == reference.log
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_failed_evaluations_rank_last(kind: str) -> None:
+    opt = create(SPACE, options(kind, population=6), 1)
+    opt.start(CANDIDATE)
+    genomes = opt.ask()
+    opt.tell(genomes, [math.inf] * len(genomes))  # all failed: still a valid state
+    assert opt.best()[1] == math.inf
+    for _ in range(2):
+        genomes = opt.ask()
+        values = [math.inf if i % 2 else objective(g) for i, g in enumerate(genomes)]
+        opt.tell(genomes, values)
+        assert all(np.isfinite(g.cont).all() for g in genomes)
+    genome, value = opt.best()
+    assert math.isfinite(value) and value == objective(genome)
+
+
+def best_after(kind: str, seed: int) -> tuple[float, list[float]]:
+    """Algorithm 2, 3 generations of 4 x 8 evaluations; the best value and every value."""
+    opt, values = create(SPACE, options(kind, population=8, iterations=4), seed), []
+    candidate = CANDIDATE
+    for _ in range(3):
+        opt.start(candidate)
+        for _ in range(4):
+            genomes = opt.ask()
+            told = [objective(g) for g in genomes]
+            opt.tell(genomes, told)
+            values += told
+        candidate, best = opt.best()
+    return best, values
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_improves_on_a_synthetic_objective(kind: str) -> None:
+    results = [best_after(kind, seed) for seed in range(3)]
+    if kind == "random":  # the floor: it only has to run
+        assert all(math.isfinite(best) for best, _ in results)
+        return
+    random_median = float(np.median(best_after("random", 0)[1]))
+    best = float(np.median([b for b, _ in results]))
+    start = objective(CANDIDATE)
+    assert best < 0.4 * start, f"{kind}: {best:.3f} vs candidate {start:.3f}"
+    assert best < 0.75 * random_median, f"{kind}: {best:.3f} vs random {random_median:.3f}"
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_no_global_random_state_is_used(kind: str) -> None:
+    np.random.seed(0)
+    torch.manual_seed(0)
+    numpy_state, torch_state = np.random.get_state()[1].copy(), torch.get_rng_state()
+    play(kind, seed=2)
+    assert np.array_equal(np.random.get_state()[1], numpy_state)
+    assert torch.equal(torch.get_rng_state(), torch_state)
+
+
+@pytest.mark.parametrize("kind", ["hill_climb", "genetic"])
+def test_elitist_methods_never_end_worse_than_the_candidate(kind: str) -> None:
+    opt = create(SPACE, options(kind), 0)
+    candidate = Genome(TARGET + 0.01, TARGET_CAT)  # nearly optimal: neighbours are worse
+    opt.start(candidate)
+    for _ in range(3):
+        genomes = opt.ask()
+        opt.tell(genomes, [objective(g) for g in genomes])
+    assert opt.best()[1] <= objective(candidate)
+
+
+def test_cmaes_state_is_a_replayable_history() -> None:
+    with pytest.raises(ValueError, match="greater than or equal to 3"):
+        options("cmaes", population=2)  # the spec refuses what cma cannot run
+    opt = create(SPACE, options("cmaes"), 0)
+    opt.start(CANDIDATE)
+    for _ in range(2):
+        genomes = opt.ask()
+        opt.tell(genomes, [objective(g) for g in genomes])
+    state = opt.state_dict()["algorithm"]
+    assert set(state) == {"x0", "es_seed", "asked", "told", "sampler"}
+    state["asked"][1][0][0] += 1e-3  # a history that the seed cannot reproduce
+    with pytest.raises(RuntimeError, match="replay diverged"):
+        create(SPACE, options("cmaes"), 0).load_state_dict(opt.state_dict() | {"algorithm": state})
