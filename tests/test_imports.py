@@ -18,11 +18,11 @@ RANK = {
     "design": 1,
     "optim": 2,
     "sim": 2,
-    "backends": 2,
-    "evolve": 3,
+    "backends": 3,  # runs the simulator
     "store": 3,
-    "report": 3,
-    "cli": 4,
+    "evolve": 4,  # drives optimisers through a backend
+    "report": 4,
+    "cli": 5,
 }
 
 

@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from roachevo import __version__
-from roachevo.cli import spec_commands
+from roachevo.cli import evaluate_command, spec_commands
 from roachevo.cli.console import err
 
 app = typer.Typer(
@@ -39,6 +39,7 @@ def _root(
 app.command()(spec_commands.validate)
 app.command()(spec_commands.schema)
 app.command()(spec_commands.init)
+app.command()(evaluate_command.evaluate)
 
 
 def main() -> None:

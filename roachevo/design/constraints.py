@@ -9,6 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
+from roachevo.design.genome import DesignSpace, Genome
 from roachevo.design.record import Design
 from roachevo.spec.geometry import body_volume, tip_volume
 from roachevo.spec.model import Spec, leg_mass_ratio, leg_volume_ratio
@@ -102,3 +105,13 @@ def repair(design: Design, spec: Spec) -> Design:
         height = max(height * factor, space.tip_height.min)
         width = height if design.primitive == "sphere" else max(width * factor, space.tip_width.min)
     return replace(design, height=height, width=width, mass=mass)
+
+
+def sample_feasible(space: DesignSpace, spec: Spec, rng: np.random.Generator) -> Genome:
+    """A random genome whose design is feasible, resampled up to ``constraints.max_resamples``."""
+    tries = spec.constraints.max_resamples
+    for _ in range(tries):
+        genome = space.sample(rng)
+        if check(space.decode(genome), spec).feasible:
+            return genome
+    raise RuntimeError(f"no feasible design in {tries} random draws; widen the design space")

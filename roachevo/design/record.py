@@ -8,7 +8,8 @@ It is a plain frozen dataclass; the YAML spec models are adapted to it elsewhere
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+import numbers
+from dataclasses import asdict, dataclass, fields
 from typing import Any, Literal, get_args
 
 Primitive = Literal["cube", "cylinder", "sphere"]
@@ -31,9 +32,25 @@ def tip_volume(primitive: str, height: float, width: float) -> float:
     raise ValueError(f"unknown primitive {primitive!r}; expected one of {PRIMITIVES}")
 
 
+def coerce_numbers(obj: Any) -> None:
+    """Turn a frozen dataclass's ``float``/``int`` fields into plain Python numbers, in place.
+
+    numpy scalars (``np.float64(0.01)``) would otherwise leak their repr into MJCF text and
+    JSON. Raises ``ValueError`` for a bool or a non-number, or a non-integral ``int`` field.
+    """
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if f.type not in ("float", "int"):
+            continue
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(f"{f.name} must be a number, got {value!r}")
+        if f.type == "int" and not isinstance(value, numbers.Integral):
+            raise ValueError(f"{f.name} must be an int, got {value!r}")
+        number = float(value)
+        object.__setattr__(obj, f.name, int(number) if f.type == "int" else number)
+
+
 def _positive_finite(name: str, value: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
     if not math.isfinite(value) or value <= 0.0:
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
 
@@ -61,6 +78,7 @@ class Design:
     joints: int = 0
 
     def __post_init__(self) -> None:
+        coerce_numbers(self)
         if self.primitive not in PRIMITIVES:
             raise ValueError(f"primitive must be one of {PRIMITIVES}, got {self.primitive!r}")
         for name in ("height", "width", "mass", "spring_constant"):
@@ -71,8 +89,6 @@ class Design:
             raise ValueError(
                 f"a sphere needs height == width (its diameter), got {self.height} != {self.width}"
             )
-        if isinstance(self.joints, bool) or not isinstance(self.joints, int):
-            raise ValueError(f"joints must be an int, got {self.joints!r}")
         if not 0 <= self.joints <= MAX_JOINTS:
             raise ValueError(f"joints must be in 0..{MAX_JOINTS}, got {self.joints}")
 
@@ -91,12 +107,4 @@ class Design:
         unknown = set(data) - set(cls.__dataclass_fields__)
         if unknown:
             raise ValueError(f"unknown Design fields: {sorted(unknown)}")
-        kwargs = dict(data)
-        for name in ("height", "width", "mass", "spring_constant"):
-            if (
-                name in kwargs
-                and isinstance(kwargs[name], int)
-                and not isinstance(kwargs[name], bool)
-            ):
-                kwargs[name] = float(kwargs[name])
-        return cls(**kwargs)
+        return cls(**data)

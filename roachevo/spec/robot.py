@@ -96,7 +96,12 @@ class RobotSpec(SpecModel):
         description="The standard leg's tip: the reference design every run is compared with.",
     )
     gait_frequency: Positive = Field(
-        3.0, le=20.0, description="Leg revolutions per second at zero steering [Hz]."
+        3.0,
+        le=8.0,
+        description=(
+            "Leg revolutions per second at zero steering [Hz]; the 0.2 N m hips keep up to "
+            "about 6 Hz (docs/simulation.md)."
+        ),
     )
     max_torque: Positive = Field(0.2, description="Torque limit of each hip actuator [N m].")
     redesigned_legs: list[LegName] = Field(

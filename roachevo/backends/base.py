@@ -1,0 +1,45 @@
+"""The backend contract: evaluate designs with given seeds, results in the same order.
+
+A backend owns its workers and must give results that depend only on (design, seeds), never on
+the backend, the worker count or scheduling: every episode starts from a fully specified state.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from types import TracebackType
+
+from roachevo.design.record import Design
+from roachevo.sim.evaluate import Evaluation
+from roachevo.spec.model import Spec
+
+
+class Backend(ABC):
+    """Evaluates batches of designs for one spec's scenario."""
+
+    name: str = ""
+
+    def __init__(self, spec: Spec, workers: int):
+        self.spec = spec
+        self.workers = workers
+
+    @abstractmethod
+    def evaluate(
+        self, designs: Sequence[Design], seeds: Sequence[Sequence[int]]
+    ) -> list[Evaluation]:
+        """One :class:`Evaluation` per design, in order, each over its own episode seeds."""
+
+    def close(self) -> None:  # noqa: B027 - an optional hook: backends without workers keep it
+        """Release workers (idempotent)."""
+
+    def __enter__(self) -> Backend:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()

@@ -1,0 +1,94 @@
+"""Evaluate in a local pool of worker processes (``spawn``, one scenario per worker).
+
+Workers start with ``OMP_NUM_THREADS=1``, ignore Ctrl-C (the main process handles it and shuts
+the pool down) and build the scenario once from the spec's JSON. Designs are sent in order and
+results gathered in order, so the outcome equals the serial backend's, bitwise.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+
+from roachevo.backends.base import Backend
+from roachevo.design.record import Design
+from roachevo.sim.episode import Scenario
+from roachevo.sim.evaluate import Evaluation, evaluate_design
+from roachevo.spec.model import Spec
+
+_SCENARIO: Scenario | None = None
+MAX_RETRIES = 2
+
+
+def _init_worker(spec_json: str) -> None:
+    global _SCENARIO
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _SCENARIO = Scenario.from_spec(Spec.model_validate_json(spec_json))
+
+
+def _work(design: Design, seeds: tuple[int, ...]) -> Evaluation:
+    assert _SCENARIO is not None, "worker not initialised"
+    result = evaluate_design(_SCENARIO, design, seeds)
+    return _slim(result)
+
+
+def _slim(result: Evaluation) -> Evaluation:
+    """Drop per-episode trajectories before sending a result back (they are not stored)."""
+    from dataclasses import replace
+
+    return replace(result, episodes=())
+
+
+class ProcessBackend(Backend):
+    """A ``spawn`` process pool of ``workers`` processes; a crashed pool is rebuilt and the
+    batch retried (evaluations are pure functions of design and seeds)."""
+
+    name = "process"
+
+    def __init__(self, spec: Spec, workers: int):
+        super().__init__(spec, max(1, workers))
+        self._spec_json = spec.model_dump_json()
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _executor(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            os.environ.setdefault("OMP_NUM_THREADS", "1")
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=_init_worker,
+                initargs=(self._spec_json,),
+            )
+        return self._pool
+
+    def evaluate(
+        self, designs: Sequence[Design], seeds: Sequence[Sequence[int]]
+    ) -> list[Evaluation]:
+        """Evaluate the batch on the pool; retry on a worker crash, up to MAX_RETRIES times."""
+        if len(designs) != len(seeds):
+            raise ValueError(f"{len(designs)} designs but {len(seeds)} seed lists")
+        for attempt in range(MAX_RETRIES + 1):
+            try:
+                pool = self._executor()
+                futures = [
+                    pool.submit(_work, d, tuple(s)) for d, s in zip(designs, seeds, strict=True)
+                ]
+                return [f.result() for f in futures]
+            except BrokenProcessPool:
+                self.close()
+                if attempt == MAX_RETRIES:
+                    raise RuntimeError(
+                        f"worker processes died {MAX_RETRIES + 1} times in a row; "
+                        "out of memory, or a crash in the simulator?"
+                    ) from None
+        raise AssertionError("unreachable")
+
+    def close(self) -> None:
+        """Shut the pool down, cancelling queued work."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None

@@ -1,0 +1,174 @@
+"""Algorithm 2 of the report: an evolutionary loop whose inner step is an optimiser.
+
+For each generation g: start the inner optimiser at the candidate, run its iterations (ask,
+evaluate through the backend, tell), take the generation's best design, mutate it slightly:
+that is the next candidate. The standard design is evaluated in every generation as the
+reference line, and the initial design once, in generation 0.
+
+Seeds: episode e of candidate c in iteration i of generation g uses
+``derive_seed(run_seed, EVALUATION, g, i, c, e)``; the standard design uses iteration index
+``iterations`` and the initial design ``iterations + 1``. Mutation draws come from
+``rng_for(run_seed, MUTATION, g)`` and the optimiser from ``derive_seed(run_seed, OPTIMISER)``.
+So a run is a pure function of its spec, whatever the backend, and resuming from a snapshot
+taken after generation g continues exactly as the uninterrupted run.
+
+Infeasible designs: under ``reject`` an infeasible asked design is never simulated (its
+evaluation fails with the reason and scores ``inf`` for the optimiser); the loop's own draws
+(a random initial design, each mutation) are resampled until feasible.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from roachevo.backends.base import Backend
+from roachevo.design.constraints import check
+from roachevo.design.genome import DesignSpace, Genome, design_from_tip
+from roachevo.design.io import initial_design
+from roachevo.evolve.events import (
+    EvaluationsDone,
+    EventBus,
+    GenerationFinished,
+    GenerationStarted,
+    RunStarted,
+)
+from roachevo.optim import create
+from roachevo.optim.base import Optimiser, SearchSpace
+from roachevo.seeding import EVALUATION, MUTATION, OPTIMISER, derive_seed, rng_for
+from roachevo.sim.evaluate import Evaluation
+from roachevo.spec.model import Spec
+
+SNAPSHOT_VERSION = 1
+
+
+class Evolution:
+    """The loop's state between generations; :meth:`snapshot` / :meth:`restore` resume it."""
+
+    def __init__(self, spec: Spec, backend: Backend, bus: EventBus | None = None):
+        self.spec = spec
+        self.backend = backend
+        self.bus = bus or EventBus()
+        self.space = DesignSpace(spec.design_space)
+        search = SearchSpace(self.space.n_cont, self.space.cat_sizes)
+        self.optimiser: Optimiser = create(
+            search, spec.optimiser, derive_seed(spec.seed, OPTIMISER)
+        )
+        self.standard = design_from_tip(spec.robot.standard_tip)
+        self.initial = initial_design(spec)
+        self.candidate = self.space.encode(self.initial)
+        self.generation = 0
+        self.best_so_far: dict[str, Any] | None = None
+
+    # -- resuming ------------------------------------------------------------------------------
+    def snapshot(self) -> dict[str, Any]:
+        """Everything needed to continue after the last finished generation."""
+        return {
+            "version": SNAPSHOT_VERSION,
+            "generation": self.generation,
+            "candidate": self.candidate.to_list(),
+            "optimiser": self.optimiser.state_dict(),
+            "best_so_far": self.best_so_far,
+        }
+
+    def restore(self, snapshot: dict[str, Any]) -> None:
+        """Continue from a :meth:`snapshot`."""
+        if snapshot.get("version") != SNAPSHOT_VERSION:
+            raise ValueError(f"unknown loop snapshot version {snapshot.get('version')!r}")
+        self.generation = int(snapshot["generation"])
+        self.candidate = Genome.from_list(snapshot["candidate"], self.space.n_cont)
+        self.optimiser.load_state_dict(snapshot["optimiser"])
+        self.best_so_far = snapshot["best_so_far"]
+
+    # -- the loop --------------------------------------------------------------------------------
+    def run(self, generations: int | None = None) -> None:
+        """Run generations until ``generations`` (default: the spec's) are done."""
+        total = generations if generations is not None else self.spec.evolution.generations
+        opts = self.spec.optimiser
+        per_gen = opts.population * opts.iterations
+        self.bus.emit(RunStarted(self.generation, total, per_gen, self.initial))
+        while self.generation < total:
+            self._generation(self.generation)
+
+    def _generation(self, g: int) -> None:
+        start = time.perf_counter()
+        candidate = self.space.decode(self.candidate)
+        self.bus.emit(GenerationStarted(g, candidate))
+        self.optimiser.start(self.candidate)
+        told: list[tuple[Genome, Evaluation]] = []
+        references: dict[str, Evaluation] = {}
+        for i in range(self.spec.optimiser.iterations):
+            genomes = self.optimiser.ask()
+            results = self._evaluate_iteration(g, i, genomes, references)
+            self.optimiser.tell(genomes, [r.objective for r in results])
+            told += zip(genomes, results, strict=True)
+        best_genome, best = min(told, key=lambda pair: pair[1].objective)
+        self._update_best(best, best_genome, g)
+        self.candidate = self._mutate(best_genome if best.ok else self.candidate, g)
+        self.generation = g + 1
+        self.bus.emit(
+            GenerationFinished(
+                generation=g,
+                candidate=candidate,
+                best=best,
+                best_so_far=self.best_so_far,
+                standard=references["standard"],
+                next_candidate=self.space.decode(self.candidate),
+                evaluations=len(told),
+                failures=sum(not r.ok for _, r in told),
+                wall_time=time.perf_counter() - start,
+                snapshot=self.snapshot(),
+            )
+        )
+
+    def _evaluate_iteration(
+        self, g: int, i: int, genomes: list[Genome], references: dict[str, Evaluation]
+    ) -> list[Evaluation]:
+        """The asked designs, plus (first iteration) the standard and, in generation 0, initial."""
+        designs = [self.space.decode(x) for x in genomes]
+        seeds = [self._seeds(g, i, c) for c in range(len(designs))]
+        extra: list[tuple[str, Any, list[int]]] = []
+        if i == 0:
+            iters = self.spec.optimiser.iterations
+            extra.append(("standard", self.standard, self._seeds(g, iters, 0)))
+            if g == 0:
+                extra.append(("initial", self.initial, self._seeds(g, iters + 1, 0)))
+        results = self.backend.evaluate(
+            designs + [d for _, d, _ in extra], seeds + [s for _, _, s in extra]
+        )
+        search, tail = results[: len(designs)], results[len(designs) :]
+        self.bus.emit(EvaluationsDone(g, i, "search", tuple(genomes), tuple(search)))
+        for (role, _, _), result in zip(extra, tail, strict=True):
+            references[role] = result
+            self.bus.emit(EvaluationsDone(g, -1, role, (None,), (result,)))
+        return search
+
+    def _seeds(self, g: int, i: int, c: int) -> list[int]:
+        root = self.spec.seed
+        return [
+            derive_seed(root, EVALUATION, g, i, c, e) for e in range(self.spec.evaluation.episodes)
+        ]
+
+    def _mutate(self, genome: Genome, g: int) -> Genome:
+        """Perturb ``genome``; under ``reject`` redraw until the design is feasible."""
+        m = self.spec.evolution.mutation
+        rng = rng_for(self.spec.seed, MUTATION, g)
+        tries = self.spec.constraints.max_resamples
+        for _ in range(tries):
+            child = self.space.mutate(genome, rng, m.continuous_scale, m.categorical_flip)
+            if self.spec.constraints.infeasible != "reject":
+                return child
+            if check(self.space.decode(child), self.spec).feasible:
+                return child
+        return genome
+
+    def _update_best(self, best: Evaluation, genome: Genome, g: int) -> None:
+        current = self.best_so_far
+        if best.ok and (current is None or best.objective < current["objective"]):
+            self.best_so_far = {
+                "generation": g,
+                "genome": genome.to_list(),
+                "design": best.design.to_dict(),
+                "objective": best.objective,
+                "metrics": dict(best.metrics),
+            }

@@ -1,0 +1,1 @@
+"""roachevo.report: tables and figures from records."""

@@ -1,0 +1,67 @@
+"""Summary tables (rich) from plain records: designs side by side, metrics side by side."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from rich.table import Table
+
+DESIGN_ROWS = (
+    ("primitive", "Primitive shape", ""),
+    ("height", "Height", "m"),
+    ("width", "Width", "m"),
+    ("mass", "Mass", "kg"),
+    ("spring_constant", "Spring constant", "N m/rad"),
+    ("joints", "Number of joints", ""),
+)
+METRIC_ROWS = (
+    ("objective", "Objective (weighted sum)", "-"),
+    ("deviation", "Deviation, Eq. 3.1", "m"),
+    ("normalized_deviation", "Normalised deviation, Eq. 3.3", "-"),
+    ("cost_of_transport", "Cost of transport, Eq. 3.2", "-"),
+    ("cross_track_error", "Cross-track error (mean |y|)", "m"),
+    ("distance", "Distance along the path", "m"),
+)
+
+
+def _fmt(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return "failed" if not math.isfinite(value) else f"{value:.4g}"
+    return str(value)
+
+
+def design_table(designs: Mapping[str, Mapping[str, Any] | None], title: str) -> Table:
+    """Designs as columns, genes as rows with units (like the report's Table 5.1)."""
+    table = Table(title=title, header_style="bold")
+    table.add_column("parameter")
+    table.add_column("unit")
+    for label in designs:
+        table.add_column(label, justify="right")
+    for key, name, unit in DESIGN_ROWS:
+        row = [_fmt(d.get(key) if d else None) for d in designs.values()]
+        table.add_row(name, unit, *row)
+    return table
+
+
+def metrics_table(results: Mapping[str, Mapping[str, Any] | None], title: str) -> Table:
+    """Results (each ``{"objective": float, "metrics": {...}}``) as columns, metrics as rows."""
+    table = Table(title=title, header_style="bold")
+    table.add_column("metric")
+    table.add_column("unit")
+    for label in results:
+        table.add_column(label, justify="right")
+    for key, name, unit in METRIC_ROWS:
+        row = []
+        for result in results.values():
+            if not result:
+                row.append("-")
+            elif key == "objective":
+                row.append(_fmt(result.get("objective")))
+            else:
+                row.append(_fmt(result.get("metrics", {}).get(key)))
+        table.add_row(name, unit, *row)
+    return table

@@ -1,0 +1,275 @@
+"""Arenas: the floor the walker walks on (flat plane or a heightfield of smooth hills).
+
+The heightfield is generated with numpy from ``np.random.default_rng(seed)`` and written into
+``model.hfield_data`` *after* compiling (formatting it as XML text costs ~7 ms per build).
+:meth:`Terrain.height` interprets the grid exactly as MuJoCo does: row ``r`` is y, column ``c``
+is x, and each cell is split into two triangles along its (r, c)-(r+1, c+1) diagonal, so the
+height is piecewise linear (it agrees with ``mujoco.mj_ray`` to rounding error).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Literal
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from roachevo.design.record import coerce_numbers
+
+FloatArray = NDArray[np.float64]
+TerrainKind = Literal["flat", "hills"]
+
+FLOOR_NAME = "floor"
+HFIELD_NAME = "terrain"
+N_WAVES = 16  # random-phase plane waves summed into the hills
+HFIELD_BASE = 0.05  # m, thickness of the heightfield's solid base below its lowest point
+PATH_SEGMENT = 0.04  # m, one visual capsule per this much path length
+PATH_RADIUS = 0.0015  # m
+PATH_LIFT = 0.0005  # m above the terrain
+
+
+@dataclass(frozen=True)
+class TerrainParams:
+    """The floor.
+
+    Attributes:
+        kind: ``"flat"`` (a plane at z = 0) or ``"hills"`` (a heightfield).
+        amplitude: hills: peak |height| of the hills (m).
+        wavelength: hills: typical distance between hill tops (m).
+        size: hills: side of the square heightfield centred on the origin (m).
+        seed: hills: seed of the random generator of the hills.
+        friction: sliding friction coefficient of the floor; a robot-floor contact uses the
+            geometric mean of this and the robot's (see :func:`arena_xml`).
+        resolution: hills: grid spacing of the heightfield (m).
+        flat_radius: hills: radius of a flat disc around the origin (the start area) (m);
+            the hills blend in smoothly over the next ``flat_radius`` metres. 0 disables it.
+    """
+
+    kind: TerrainKind = "flat"
+    amplitude: float = 0.01
+    wavelength: float = 0.3
+    size: float = 4.0
+    seed: int = 0
+    friction: float = 0.8
+    resolution: float = 0.025
+    flat_radius: float = 0.1
+
+    def __post_init__(self) -> None:
+        coerce_numbers(self)
+        if self.kind not in ("flat", "hills"):
+            raise ValueError(f"terrain kind must be 'flat' or 'hills', got {self.kind!r}")
+        for name in ("wavelength", "size", "friction", "resolution"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"terrain {name} must be > 0, got {getattr(self, name)}")
+        if self.amplitude < 0.0 or self.flat_radius < 0.0:
+            raise ValueError("terrain amplitude and flat_radius must be >= 0")
+        if self.kind == "hills" and self.size / self.resolution > 2000:
+            raise ValueError("heightfield too fine: size / resolution must be <= 2000")
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """A generated floor. For ``flat`` the grid is ``None`` and the height is 0 everywhere.
+
+    ``heights[r, c]`` (m) is the height at x = xs[c], y = ys[r] (MuJoCo's layout).
+    """
+
+    params: TerrainParams
+    heights: FloatArray | None = field(default=None, repr=False)
+
+    @property
+    def is_flat(self) -> bool:
+        return self.heights is None
+
+    @property
+    def n(self) -> int:
+        """Grid points per side (0 for flat)."""
+        return 0 if self.heights is None else int(self.heights.shape[0])
+
+    @property
+    def z_min(self) -> float:
+        return 0.0 if self.heights is None else float(self.heights.min())
+
+    @property
+    def z_range(self) -> float:
+        """hfield elevation scale (MuJoCo ``size[2]``); > 0 even for constant terrain."""
+        if self.heights is None:
+            return 0.0
+        return max(float(self.heights.max() - self.heights.min()), 1e-6)
+
+    def normalized(self) -> FloatArray:
+        """Grid scaled to [0, 1], flattened row-major: what ``model.hfield_data`` holds."""
+        if self.heights is None:
+            raise ValueError("a flat terrain has no heightfield")
+        return ((self.heights - self.z_min) / self.z_range).ravel()
+
+    def height(self, x: float, y: float) -> float:
+        """Terrain height (m) at world (x, y), clamped outside the grid; ~2 us, no numpy ops."""
+        h = self.heights
+        if h is None:
+            return 0.0
+        n, half = h.shape[0], 0.5 * self.params.size
+        cell = self.params.size / (n - 1)
+        gx = min(max((x + half) / cell, 0.0), n - 1.0)
+        gy = min(max((y + half) / cell, 0.0), n - 1.0)
+        c, r = min(int(gx), n - 2), min(int(gy), n - 2)
+        fx, fy = gx - c, gy - r
+        z00, z11 = float(h[r, c]), float(h[r + 1, c + 1])
+        if fx >= fy:
+            z01 = float(h[r, c + 1])
+            return z00 + fx * (z01 - z00) + fy * (z11 - z01)
+        z10 = float(h[r + 1, c])
+        return z00 + fy * (z10 - z00) + fx * (z11 - z10)
+
+    def height_many(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """Vectorised :meth:`height` over arrays of x and y (same shape)."""
+        x = np.asarray(x, dtype=float)
+        if self.heights is None:
+            return np.zeros_like(x)
+        h = self.heights
+        n = h.shape[0]
+        cell = self.params.size / (n - 1)
+        gx = np.clip((x + self.params.size / 2) / cell, 0.0, n - 1.0)
+        gy = np.clip((np.asarray(y, dtype=float) + self.params.size / 2) / cell, 0.0, n - 1.0)
+        c = np.minimum(gx.astype(np.intp), n - 2)
+        r = np.minimum(gy.astype(np.intp), n - 2)
+        fx, fy = gx - c, gy - r
+        z00, z01 = h[r, c], h[r, c + 1]
+        z10, z11 = h[r + 1, c], h[r + 1, c + 1]
+        lower = z00 + fx * (z01 - z00) + fy * (z11 - z01)  # triangle fx >= fy
+        upper = z00 + fy * (z10 - z00) + fx * (z11 - z10)  # triangle fy > fx
+        return np.where(fx >= fy, lower, upper)
+
+
+def _hills(params: TerrainParams) -> FloatArray:
+    """Sum of random-phase plane waves, scaled to the amplitude, flat near the origin."""
+    rng = np.random.default_rng(params.seed)
+    n = round(params.size / params.resolution) + 1
+    axis = np.linspace(-params.size / 2, params.size / 2, n)
+    xx, yy = np.meshgrid(axis, axis)  # xx varies along columns (x), yy along rows (y)
+    angle = rng.uniform(0.0, 2.0 * math.pi, N_WAVES)
+    k = 2.0 * math.pi / (params.wavelength * rng.uniform(0.8, 1.25, N_WAVES))
+    phase = rng.uniform(0.0, 2.0 * math.pi, N_WAVES)
+    z = np.zeros_like(xx)
+    for i in range(N_WAVES):
+        z += np.cos(k[i] * (np.cos(angle[i]) * xx + np.sin(angle[i]) * yy) + phase[i])
+    peak = float(np.abs(z).max())
+    z *= params.amplitude / peak if peak > 0 else 0.0
+    if params.flat_radius > 0.0:
+        t = np.clip((np.hypot(xx, yy) - params.flat_radius) / params.flat_radius, 0.0, 1.0)
+        z *= t * t * (3.0 - 2.0 * t)  # smoothstep from 0 (start disc) to 1
+    return z
+
+
+@lru_cache(maxsize=16)
+def make_terrain(params: TerrainParams) -> Terrain:
+    """Generate (and cache) the terrain of ``params``; deterministic in ``params.seed``."""
+    if params.kind == "flat":
+        return Terrain(params)
+    heights = _hills(params)
+    heights.setflags(write=False)
+    return Terrain(params, heights)
+
+
+def arena_xml(
+    terrain: Terrain, path_points: FloatArray | None, robot_friction: float | None = None
+) -> tuple[str, str]:
+    """(asset XML, worldbody XML) of the floor and the optional visual path.
+
+    The floor has contype=1 conaffinity=2: it collides with the robot's geoms
+    (contype=2 conaffinity=1) and the robot's geoms never collide with one another. It has
+    priority 1, so its friction alone sets a contact's: the geometric mean
+    ``sqrt(terrain.friction * robot_friction)`` (MuJoCo's own rule would be the max).
+    """
+    p = terrain.params
+    mu = p.friction if robot_friction is None else math.sqrt(p.friction * robot_friction)
+    surface = f'contype="1" conaffinity="2" condim="3" priority="1" friction="{mu!r} 0.005 0.0001"'
+    if terrain.is_flat:
+        asset = ""
+        floor = (
+            f'<geom name="{FLOOR_NAME}" type="plane" size="0 0 0.05" {surface} '
+            'rgba="0.55 0.6 0.55 1"/>'
+        )
+    else:
+        half = p.size / 2
+        asset = (
+            f'<hfield name="{HFIELD_NAME}" nrow="{terrain.n}" ncol="{terrain.n}" '
+            f'size="{half!r} {half!r} {terrain.z_range!r} {HFIELD_BASE}"/>'
+        )
+        floor = (
+            f'<geom name="{FLOOR_NAME}" type="hfield" hfield="{HFIELD_NAME}" '
+            f'pos="0 0 {terrain.z_min!r}" {surface} rgba="0.55 0.6 0.55 1"/>'
+        )
+    return asset, floor + path_xml(terrain, path_points)
+
+
+def path_xml(terrain: Terrain, path_points: FloatArray | None) -> str:
+    """Visual-only capsules (group 1, no contacts) along ``path_points`` (N, 2), on the floor."""
+    if path_points is None or len(path_points) < 2:
+        return ""
+    pts = np.asarray(path_points, dtype=float)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    n = max(2, math.ceil(s[-1] / PATH_SEGMENT) + 1)
+    si = np.linspace(0.0, s[-1], n)
+    x, y = np.interp(si, s, pts[:, 0]), np.interp(si, s, pts[:, 1])
+    z = terrain.height_many(x, y) + PATH_LIFT
+    parts = [
+        f'<geom type="capsule" size="{PATH_RADIUS}" contype="0" conaffinity="0" group="1" '
+        f'rgba="0.9 0.1 0.1 1" fromto="{x[i]:.5f} {y[i]:.5f} {z[i]:.5f} '
+        f'{x[i + 1]:.5f} {y[i + 1]:.5f} {z[i + 1]:.5f}"/>'
+        for i in range(n - 1)
+        if si[i + 1] > si[i]
+    ]
+    return "".join(parts)
+
+
+def fill_hfield(model: mujoco.MjModel, terrain: Terrain) -> None:
+    """Write the terrain grid into a compiled model's (empty) heightfield."""
+    if terrain.is_flat:
+        return
+    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, HFIELD_NAME)
+    adr, nrow, ncol = model.hfield_adr[hid], model.hfield_nrow[hid], model.hfield_ncol[hid]
+    if nrow != terrain.n or ncol != terrain.n:
+        raise ValueError(f"hfield is {nrow}x{ncol}, terrain is {terrain.n}x{terrain.n}")
+    model.hfield_data[adr : adr + nrow * ncol] = terrain.normalized()
+
+
+_BOX, _SPHERE = int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_SPHERE)
+_CAPSULE, _CYLINDER = int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)
+
+
+def _lowest_points(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> FloatArray:
+    """World points among which a geom's lowest point lies (box/sphere/capsule/cylinder)."""
+    c, rot, size = data.geom_xpos[geom], data.geom_xmat[geom].reshape(3, 3), model.geom_size[geom]
+    kind = int(model.geom_type[geom])
+    down = np.array([0.0, 0.0, -1.0])
+    if kind == _BOX:
+        signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+        return np.asarray(c + (signs * size) @ rot.T)
+    if kind == _SPHERE:
+        return np.asarray((c + size[0] * down)[None, :])
+    if kind not in (_CAPSULE, _CYLINDER):
+        raise ValueError(f"geom type {kind} not supported")
+    ends = c + np.outer([-1.0, 1.0], size[1] * rot[:, 2])
+    if kind == _CAPSULE:
+        return np.asarray(ends + size[0] * down)
+    radial = down - (down @ rot[:, 2]) * rot[:, 2]  # towards the cylinder's lowest rim point
+    norm = float(np.linalg.norm(radial))
+    return np.asarray(ends + (size[0] * radial / norm if norm > 1e-12 else 0.0))
+
+
+def clearance(
+    model: mujoco.MjModel, data: mujoco.MjData, terrain: Terrain, geoms: list[int]
+) -> float:
+    """Smallest height (m) of the geoms' lowest points above the terrain; needs kinematics.
+
+    Exact on flat ground; on hills it measures vertically, which errs by well under a
+    millimetre for centimetre-sized geoms on gentle slopes.
+    """
+    pts = np.concatenate([_lowest_points(model, data, g) for g in geoms])
+    return float(np.min(pts[:, 2] - terrain.height_many(pts[:, 0], pts[:, 1])))

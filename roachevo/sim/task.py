@@ -1,0 +1,148 @@
+"""The walker as a dm-control task: step it with the ``dm_env`` API from your own RL code.
+
+``make_environment(spec_or_scenario, design, seed)`` returns a ``dm_control.rl.control.
+Environment`` whose action is the steering command ``u`` in ``[-1, 1]`` (``u > 0`` turns left;
+the gait itself runs inside the task) and whose reward is the negative per-step increment of
+the spec's objective, so the undiscounted return of an episode is ``-objective``. The physics
+is the same compiled model the fast evaluator steps, advanced with the same ``mj_step`` calls,
+so the two give bitwise identical metrics on flat ground (tested).
+
+Observations (all float64): ``position`` (torso x, y, z [m]), ``orientation`` (torso
+quaternion w, x, y, z), ``velocity`` (torso linear [m/s] and angular [rad/s] velocity, world
+frame), ``hip_angles`` (6 hips [rad], unwrapped), ``knee_angles`` (compliant hinges [rad],
+possibly empty), ``path_error`` (arc length s [m], signed lateral offset [m], heading error
+[rad] in the path frame).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from dm_control import mujoco as dm_mujoco
+from dm_control.mujoco import wrapper
+from dm_control.rl import control
+from dm_env import specs
+
+from roachevo.design.record import Design
+from roachevo.sim.controllers import wrap_angle
+from roachevo.sim.episode import Scenario
+from roachevo.sim.metrics import MetricAccumulator, objective
+from roachevo.sim.walker import WalkerModel, check_state, initial_state, reset_data
+from roachevo.spec.model import Spec
+
+
+class FollowPath(control.Task):
+    """Crawl along the scenario's path; reward = minus the objective's per-step increment."""
+
+    def __init__(self, scenario: Scenario, walker: WalkerModel, seed: int):
+        self.random = np.random.RandomState(seed)  # dm_control convention; unused
+        self.scenario = scenario
+        self.walker = walker
+        self.seed = seed
+        self.failure: str | None = None
+        self._acc = MetricAccumulator(walker.total_mass)
+        self._gait = walker.gait()
+        self._hips = list(walker.hip_qpos_adr)
+        self._hint = 0.0
+        self._last_objective = 0.0
+        self._reward = 0.0
+
+    # dm_control hooks, in the order they run ------------------------------------------------
+    def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
+        """Reset to the walker's fully specified initial state at the path start."""
+        x0, y0, heading = self.scenario.path.start_pose()
+        data = physics.data.ptr
+        state = initial_state(self.walker, self.seed, (x0, y0), heading, scratch=data)
+        reset_data(self.walker, data, state)  # same reset as the fast evaluator
+        self._gait = self.walker.gait()
+        self._hint, self._last_objective, self.failure = 0.0, 0.0, None
+        s, lateral, height, com, hips = self._frame(physics)
+        self._acc.reset(s, lateral, height, com, hips)
+
+    def before_step(self, action: np.ndarray, physics: dm_mujoco.Physics) -> None:
+        """Advance the tripod gait with steering ``action[0]`` and set the hip targets."""
+        u = float(np.clip(action[0], -1.0, 1.0))
+        physics.data.ctrl[:] = self._gait.step(u)
+
+    def after_step(self, physics: dm_mujoco.Physics) -> None:
+        """Accumulate the metrics; the reward is minus this step's objective increment."""
+        s, lateral, height, com, hips = self._frame(physics)
+        self._acc.step(s, lateral, height, com, hips, physics.data.actuator_force.tolist())
+        current = objective(self._acc.result(), self.scenario.objective_terms)
+        self._reward = self._last_objective - current
+        self._last_objective = current
+        self.failure = check_state(physics.model.ptr, physics.data.ptr)
+
+    # dm_control queries ---------------------------------------------------------------------
+    def action_spec(self, physics: dm_mujoco.Physics) -> specs.BoundedArray:
+        """One steering command in [-1, 1]."""
+        return specs.BoundedArray((1,), np.float64, -1.0, 1.0, name="steer")
+
+    def get_observation(self, physics: dm_mujoco.Physics) -> OrderedDict[str, np.ndarray]:
+        """Torso pose and velocity, joint angles and the path-frame error."""
+        q = physics.data.qpos
+        x, y = float(q[0]), float(q[1])
+        proj = self.scenario.path.project(x, y, self._hint)
+        knees = [i for i in range(7, self.walker.model.nq) if i not in self._hips]
+        return OrderedDict(
+            position=q[:3].copy(),
+            orientation=q[3:7].copy(),
+            velocity=physics.data.qvel[:6].copy(),
+            hip_angles=q[self._hips].copy(),
+            knee_angles=q[knees].copy(),
+            path_error=np.array([proj.s, proj.lateral, wrap_angle(_yaw(q) - proj.heading)]),
+        )
+
+    def get_reward(self, physics: dm_mujoco.Physics) -> float:
+        """Minus the objective increment of the last step."""
+        return self._reward
+
+    def get_termination(self, physics: dm_mujoco.Physics) -> float | None:
+        """End the episode (discount 0) when the physics becomes untrustworthy."""
+        return 0.0 if self.failure is not None else None
+
+    # helpers ----------------------------------------------------------------------------------
+    def _frame(
+        self, physics: dm_mujoco.Physics
+    ) -> tuple[float, float, float, tuple[float, float, float], list[float]]:
+        q = physics.data.qpos
+        x, y, z = q[:3].tolist()
+        proj = self.scenario.path.project(x, y, self._hint)
+        self._hint = proj.s
+        height = z - self.walker.terrain.height(x, y)
+        return proj.s, proj.lateral, height, (x, y, z), q[self._hips].tolist()
+
+    def metrics(self) -> Any:
+        """Metrics of the episode so far (:class:`~roachevo.sim.metrics.EpisodeMetrics`)."""
+        return self._acc.result()
+
+
+def _yaw(q: np.ndarray) -> float:
+    qw, qx, qy, qz = (float(v) for v in q[3:7])
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def make_environment(
+    source: Spec | Scenario, design: Design, seed: int = 0, draw_path: bool = True
+) -> control.Environment:
+    """A dm-control environment of the scenario with ``design`` on the redesigned legs."""
+    scenario = source if isinstance(source, Scenario) else Scenario.from_spec(source)
+    walker = scenario.build(design, draw_path=draw_path)
+    physics = dm_mujoco.Physics.from_model(wrapper.MjModel(walker.model))
+    physics.legacy_step = False  # plain mj_step(nstep), exactly as the fast evaluator
+    task = FollowPath(scenario, walker, seed)
+    dt = scenario.control_timestep
+    return control.Environment(
+        physics,
+        task,
+        time_limit=(scenario.steps - 0.5) * dt,
+        n_sub_steps=walker.substeps,
+        flat_observation=False,
+    )

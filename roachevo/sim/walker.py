@@ -1,0 +1,427 @@
+"""The walker: an OpenRoACH-like hexapod with continuously rotating legs, built as MJCF text.
+
+Body frame: x forward, y left, z up. Each hip is a hinge about the body's y axis; angle 0 is
+the leg pointing straight down and a positive angle swings the tip backwards under the body,
+so the hip angles grow without bound while walking forwards. See docs/simulation.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from roachevo.design.record import Design, coerce_numbers
+from roachevo.sim import arenas
+from roachevo.sim.arenas import Terrain, TerrainParams
+
+FloatArray = NDArray[np.float64]
+
+# fmt: off
+LEGS: tuple[str, ...] = (
+    "front_left", "front_right", "middle_left", "middle_right", "rear_left", "rear_right",
+)
+# fmt: on
+TRIPOD_A: tuple[str, ...] = ("front_left", "middle_right", "rear_left")
+TORSO = "torso"
+ROBOT_CONTACT = 'contype="2" conaffinity="1"'  # collides with the floor (1/2) only
+START_GAP = 1e-4  # m between the lowest robot point and the terrain in the initial state
+MAX_SPEED = 5.0  # m/s of the torso: faster is "flung away"
+MAX_SPIN = 200.0  # rad/s of the torso
+KNEE_STOP = 0.5 * math.pi  # rad, end stops of the compliant hinges
+KNEE_MIN_DAMPING = 1e-4  # N m s/rad
+FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The robot, SI units (m, kg, s, rad, N m). Defaults: an OpenRoACH-sized hexapod.
+
+    Every leg's spoke is ``leg_length + design.joints * joint_spacing`` long (hip axis to the
+    tip's attachment); the tip extends beyond it. Gait: a Buehler clock, each leg sweeps
+    ``stance_sweep`` centred on straight down during the fraction ``duty`` of a revolution and
+    swings over the top during the rest, the speed changes smoothed over ``clock_smoothing``
+    rad of phase. Hip servo: ``kp (target - q) - kv dq``, clamped to ``max_torque``;
+    ``hip_armature`` is the motor's reflected rotor inertia.
+    """
+
+    body_length: float = 0.15
+    body_width: float = 0.06
+    body_height: float = 0.03
+    body_mass: float = 0.2
+    leg_length: float = 0.035
+    leg_radius: float = 0.003
+    leg_mass: float = 0.003
+    joint_spacing: float = 0.006
+    standard_tip: Design = field(default_factory=Design)
+    gait_frequency: float = 3.0
+    max_torque: float = 0.2
+    friction: float = 0.8
+    redesigned_legs: tuple[str, ...] = ("front_left", "front_right")
+    steer_gain: float = 0.3
+    duty: float = 0.55
+    stance_sweep: float = 1.0
+    clock_smoothing: float = 0.6
+    hip_x: float = 0.06
+    hip_clearance: float = 0.008
+    hip_kp: float = 1.0
+    hip_kv: float = 0.01
+    hip_armature: float = 5e-5
+    hip_damping: float = 1e-4
+    knee_damping_ratio: float = 0.5
+
+    def __post_init__(self) -> None:
+        coerce_numbers(self)
+        object.__setattr__(self, "redesigned_legs", tuple(self.redesigned_legs))
+        bad = set(self.redesigned_legs) - set(LEGS)
+        if bad:
+            raise ValueError(f"unknown legs {sorted(bad)}; expected names from {LEGS}")
+        if self.standard_tip.joints != 0:
+            raise ValueError("the standard tip is rigid: standard_tip.joints must be 0")
+        if not 0.0 <= self.steer_gain <= 1.0:
+            raise ValueError("steer_gain must be in [0, 1] so both sides keep walking forwards")
+        if not 0.0 < self.duty < 1.0 or not 0.0 < self.stance_sweep < TWO_PI:
+            raise ValueError("duty must be in (0, 1) and stance_sweep in (0, 2 pi)")
+        if not 0.0 <= self.clock_smoothing <= 2 * math.pi * min(self.duty, 1.0 - self.duty):
+            raise ValueError("clock_smoothing must be in [0, 2 pi min(duty, 1 - duty)]")
+        if min(self.max_torque, self.gait_frequency, self.hip_kp) <= 0.0:
+            raise ValueError("max_torque, gait_frequency and hip_kp must be > 0")
+
+
+class Gait:
+    """Open-loop alternating-tripod gait: steering input -> six hip position targets (rad).
+
+    The left phase advances at ``2 pi f (1 - k u)`` and the right at ``2 pi f (1 + k u)``
+    (``u`` clipped to [-1, 1], ``k = steer_gain``, ``u > 0`` turns left); tripod B runs half
+    a revolution behind tripod A. Phase -> angle is a smoothed Buehler clock: d theta / d phase
+    is ``rs`` in stance and ``rw`` in swing, blended by a raised cosine over
+    ``clock_smoothing`` rad of phase. A target is the clock angle plus the velocity lead
+    ``kv / kp * dtheta/dt``, which turns the servo ``kp (target - q) - kv dq`` into a PD on
+    angle and angular-velocity error. Pure ``math``: this is the per-control-step hot path.
+    """
+
+    # fmt: off
+    __slots__ = (
+        "_a", "_dr", "_dt_w", "_hi", "_k", "_kd", "_lead", "_lo", "_rs", "_sd", "left", "right",
+    )
+    # fmt: on
+
+    def __init__(self, robot: RobotParams, control_timestep: float) -> None:
+        self._dt_w = TWO_PI * robot.gait_frequency * control_timestep  # phase per step
+        self._k = robot.steer_gain
+        self._lead = robot.hip_kv / robot.hip_kp / control_timestep
+        self._a = math.pi * robot.duty  # half the stance, in phase
+        self._rs = robot.stance_sweep / (2.0 * self._a)  # d theta / d phase in stance
+        self._dr = (TWO_PI - robot.stance_sweep) / (TWO_PI - 2.0 * self._a) - self._rs
+        half = 0.5 * robot.clock_smoothing
+        self._lo, self._hi = self._a - half, self._a + half
+        self._kd = math.pi / robot.clock_smoothing if half else 0.0  # blend: pi / width
+        self._sd = robot.clock_smoothing / TWO_PI
+        self.left = 0.0
+        self.right = 0.0
+
+    def reset(self, left: float = 0.0, right: float = 0.0) -> None:
+        """Set the left and right phases (rad); phase 0 = tripod A straight down."""
+        self.left, self.right = left, right
+
+    def _clock(self, phase: float, dphase: float) -> float:
+        x = phase + math.pi
+        turns = math.floor(x / TWO_PI)
+        psi = x - TWO_PI * turns - math.pi  # in [-pi, pi), stance centred on 0
+        p = -psi if psi < 0.0 else psi  # the clock is odd in psi
+        if p <= self._lo:
+            theta, rate = self._rs * p, self._rs
+        elif p >= self._hi:
+            theta, rate = self._rs * p + self._dr * (p - self._a), self._rs + self._dr
+        else:
+            y = p - self._lo
+            theta = self._rs * p + self._dr * (0.5 * y - self._sd * math.sin(self._kd * y))
+            rate = self._rs + self._dr * 0.5 * (1.0 - math.cos(self._kd * y))
+        if psi < 0.0:
+            theta = -theta
+        return theta + self._lead * dphase * rate + TWO_PI * turns
+
+    def _legs(self, dl: float, dr: float) -> list[float]:
+        la, lb = self._clock(self.left, dl), self._clock(self.left + math.pi, dl)
+        ra, rb = self._clock(self.right, dr), self._clock(self.right + math.pi, dr)
+        return [la, rb, lb, ra, la, rb]  # LEGS order; tripod A = la, ra
+
+    def step(self, u: float = 0.0) -> list[float]:
+        """Advance both phases by one control step with steering ``u``; return the targets."""
+        u = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
+        dl = self._dt_w * (1.0 - self._k * u)
+        dr = self._dt_w * (1.0 + self._k * u)
+        self.left += dl
+        self.right += dr
+        return self._legs(dl, dr)
+
+    def hip_angles(self) -> list[float]:
+        """Clock angles (rad) at the current phases, without the velocity lead."""
+        return self._legs(0.0, 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class WalkerModel:
+    """A compiled walker + arena and the indices a controller or a metric needs.
+
+    Actuator ``i`` drives hip ``LEGS[i]``; ``data.actuator_force[i]`` is its torque (N m).
+    """
+
+    model: mujoco.MjModel
+    robot: RobotParams
+    design: Design
+    terrain: Terrain
+    substeps: int
+    torso_id: int
+    hip_qpos_adr: tuple[int, ...]
+    hip_dof_adr: tuple[int, ...]
+    tip_geom_ids: tuple[int, ...]
+    robot_geom_ids: tuple[int, ...]
+    total_mass: float
+    reach: tuple[float, ...]
+
+    @property
+    def control_timestep(self) -> float:
+        """Seconds per control step (physics timestep x substeps)."""
+        return float(self.model.opt.timestep) * self.substeps
+
+    def gait(self) -> Gait:
+        """A fresh :class:`Gait` at phase 0 for this model's control timestep."""
+        return Gait(self.robot, self.control_timestep)
+
+
+def leg_tip(robot: RobotParams, design: Design, leg: str) -> Design:
+    """The tip a leg carries: the design's on redesigned legs, the standard one elsewhere."""
+    return design if leg in robot.redesigned_legs else robot.standard_tip
+
+
+def leg_reach(robot: RobotParams, design: Design, leg: str) -> float:
+    """Hip axis to the far end of the tip (m): spoke grown by the design's joints + tip."""
+    spoke = robot.leg_length + design.joints * robot.joint_spacing
+    return spoke + leg_tip(robot, design, leg).height
+
+
+def _tip_geom(tip: Design, leg: str, offset: float) -> str:
+    """Tip geom spanning ``offset`` to ``offset + tip.height`` (m) down its body's z axis."""
+    h, w = tip.height, tip.width
+    if tip.primitive == "cube":
+        shape = f'type="box" size="{w / 2!r} {w / 2!r} {h / 2!r}"'
+    elif tip.primitive == "cylinder":
+        shape = f'type="cylinder" size="{w / 2!r} {h / 2!r}"'
+    else:
+        shape = f'type="sphere" size="{h / 2!r}"'
+    return (
+        f'<geom name="tip_{leg}" {shape} pos="0 0 {-offset - h / 2!r}" mass="{tip.mass!r}" '
+        'rgba="0.2 0.4 0.8 1"/>'
+    )
+
+
+def _knee(robot: RobotParams, tip: Design, name: str, timestep: float) -> str:
+    """Compliant hinge with end stops at +-90 deg; armature 4 k dt^2 keeps the spring's
+    omega * dt <= 0.5 at any tip; damping ``knee_damping_ratio`` of critical for that
+    armature, at least :data:`KNEE_MIN_DAMPING`."""
+    k = tip.spring_constant
+    armature = 4.0 * k * timestep * timestep
+    damping = max(2.0 * robot.knee_damping_ratio * math.sqrt(k * armature), KNEE_MIN_DAMPING)
+    return (
+        f'<joint name="{name}" type="hinge" axis="0 1 0" stiffness="{k!r}" '
+        f'damping="{damping!r}" armature="{armature!r}" limited="true" '
+        f'range="{-KNEE_STOP!r} {KNEE_STOP!r}"/>'
+    )
+
+
+def _leg_xml(robot: RobotParams, design: Design, leg: str, timestep: float) -> str:
+    """Hip body, n spoke segments joined by n compliant hinges (the last one holds the tip)."""
+    tip = leg_tip(robot, design, leg)
+    n, nseg = tip.joints, max(tip.joints, 1)
+    seg = (robot.leg_length + design.joints * robot.joint_spacing) / nseg
+    r = robot.leg_radius
+    spoke = (
+        f'<geom type="capsule" size="{r!r}" mass="{robot.leg_mass / nseg!r}" '
+        'rgba="0.3 0.3 0.3 1" fromto="0 0 0 0 0 '
+    )
+    xml = (
+        f'<body name="leg_{leg}" pos="{_hip_pos(robot, leg)}"><joint name="hip_{leg}" '
+        f'type="hinge" axis="0 1 0" armature="{robot.hip_armature!r}" '
+        f'damping="{robot.hip_damping!r}"/>'
+    )
+    for i in range(nseg):
+        end = seg - r if i == nseg - 1 else seg  # the spoke's round end stops at the tip
+        xml += spoke + f'{-end!r}"/>'
+        if i < n:
+            xml += f'<body name="seg_{leg}_{i + 1}" pos="0 0 {-seg!r}">'
+            xml += _knee(robot, tip, f"knee_{leg}_{i + 1}", timestep)
+    return xml + _tip_geom(tip, leg, 0.0 if n else seg) + "</body>" * (n + 1)
+
+
+def _hip_pos(robot: RobotParams, leg: str) -> str:
+    x = {"front": robot.hip_x, "middle": 0.0, "rear": -robot.hip_x}[leg.split("_")[0]]
+    y = (robot.body_width / 2 + robot.hip_clearance) * (1.0 if leg.endswith("left") else -1.0)
+    return f"{x!r} {y!r} 0"
+
+
+def _robot_xml(robot: RobotParams, design: Design, timestep: float) -> tuple[str, str]:
+    """(worldbody XML of the robot, actuator XML)."""
+    half = f"{robot.body_length / 2!r} {robot.body_width / 2!r} {robot.body_height / 2!r}"
+    body = (
+        f'<body name="{TORSO}" pos="0 0 0.1"><freejoint name="root"/>'
+        f'<geom name="{TORSO}" type="box" size="{half}" mass="{robot.body_mass!r}" '
+        'rgba="0.8 0.5 0.2 1"/>'
+    )
+    body += "".join(_leg_xml(robot, design, leg, timestep) for leg in LEGS) + "</body>"
+    t = robot.max_torque
+    act = "".join(
+        f'<position name="hip_{leg}" joint="hip_{leg}" kp="{robot.hip_kp!r}" '
+        f'kv="{robot.hip_kv!r}" forcelimited="true" forcerange="{-t!r} {t!r}"/>'
+        for leg in LEGS
+    )
+    return body, act
+
+
+def model_xml(
+    robot: RobotParams,
+    design: Design,
+    terrain: Terrain,
+    path_points: FloatArray | None,
+    timestep: float,
+) -> str:
+    """The full MJCF text (the heightfield is left empty: see :func:`build_model`)."""
+    asset, floor = arenas.arena_xml(terrain, path_points, robot.friction)
+    body, act = _robot_xml(robot, design, timestep)
+    return (
+        '<mujoco model="roachevo"><compiler angle="radian"/>'
+        f'<option timestep="{timestep!r}" integrator="implicitfast" cone="elliptic" '
+        'solver="Newton" iterations="30" ls_iterations="10" tolerance="1e-8"/>'
+        '<size memory="1M"/>'
+        f'<default><geom {ROBOT_CONTACT} condim="3" friction="{robot.friction!r} 0.005 0.0001" '
+        'solref="0.004 1" solimp="0.9 0.95 0.001"/></default>'
+        f"<asset>{asset}</asset><worldbody>"
+        '<light pos="0 0 3" dir="0 0 -1" directional="true"/>'
+        f"{floor}{body}</worldbody><actuator>{act}</actuator></mujoco>"
+    )
+
+
+def build_model(
+    robot: RobotParams,
+    design: Design,
+    terrain: TerrainParams,
+    path_points: FloatArray | None = None,
+    timestep: float = 0.001,
+    substeps: int = 3,
+) -> WalkerModel:
+    """Compile the walker in its arena; the heightfield is filled in after compiling."""
+    if timestep <= 0.0 or substeps < 1:
+        raise ValueError("timestep must be > 0 and substeps >= 1")
+    ground = arenas.make_terrain(terrain)
+    model = mujoco.MjModel.from_xml_string(model_xml(robot, design, ground, path_points, timestep))
+    arenas.fill_hfield(model, ground)
+
+    def ids(kind: mujoco.mjtObj, fmt: str) -> tuple[int, ...]:
+        return tuple(int(mujoco.mj_name2id(model, kind, fmt.format(leg))) for leg in LEGS)
+
+    hips = ids(mujoco.mjtObj.mjOBJ_JOINT, "hip_{}")
+    torso = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, TORSO))
+    robot_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
+    assert model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE and model.jnt_bodyid[0] == torso
+    return WalkerModel(
+        model=model,
+        robot=robot,
+        design=design,
+        terrain=ground,
+        substeps=substeps,
+        torso_id=torso,
+        hip_qpos_adr=tuple(int(model.jnt_qposadr[j]) for j in hips),
+        hip_dof_adr=tuple(int(model.jnt_dofadr[j]) for j in hips),
+        tip_geom_ids=ids(mujoco.mjtObj.mjOBJ_GEOM, "tip_{}"),
+        robot_geom_ids=tuple(robot_geoms),
+        total_mass=float(model.body_subtreemass[torso]),
+        reach=tuple(leg_reach(robot, design, leg) for leg in LEGS),
+    )
+
+
+def initial_state(
+    walker: WalkerModel,
+    rng_or_seed: int | np.random.Generator = 0,
+    start_xy: tuple[float, float] = (0.0, 0.0),
+    heading: float = 0.0,
+    position_noise: float = 0.0,
+    heading_noise: float = 0.0,
+    scratch: mujoco.MjData | None = None,
+) -> FloatArray:
+    """Full physics state (``mjSTATE_FULLPHYSICS``) of the walker at rest, ready to walk.
+
+    Body level and yawed to ``heading`` (rad from +x) at ``start_xy`` (m); hips at the gait's
+    phase 0 (tripod A straight down, tripod B straight up); compliant hinges unbent; zero
+    velocities; lowered until its lowest point is :data:`START_GAP` above the terrain.
+    Gaussian noise (std ``position_noise`` m on x and y, ``heading_noise`` rad) is drawn from
+    ``rng_or_seed``; with zero noise the result does not depend on it. Apply it with
+    :func:`reset_data`, or pass it to ``mujoco.rollout``. ``scratch`` (optional) is an
+    ``MjData`` of the model to compute in (saves the ~0.5 ms of allocating one); it is reset.
+    """
+    if isinstance(rng_or_seed, np.random.Generator):
+        rng = rng_or_seed
+    else:
+        rng = np.random.default_rng(rng_or_seed)
+    dx, dy, dyaw = rng.normal(size=3) * (position_noise, position_noise, heading_noise)
+    m = walker.model
+    data = scratch if scratch is not None else mujoco.MjData(m)
+    mujoco.mj_resetData(m, data)
+    yaw = heading + float(dyaw)
+    data.qpos[:7] = (start_xy[0] + dx, start_xy[1] + dy, 0.0, math.cos(yaw / 2), 0, 0, 0)
+    data.qpos[6] = math.sin(yaw / 2)
+    data.qpos[list(walker.hip_qpos_adr)] = walker.gait().hip_angles()
+    mujoco.mj_kinematics(m, data)
+    data.qpos[2] = START_GAP - arenas.clearance(
+        m, data, walker.terrain, list(walker.robot_geom_ids)
+    )
+    state = np.empty(mujoco.mj_stateSize(m, FULL))
+    mujoco.mj_getState(m, data, state, FULL)
+    return state
+
+
+def reset_data(walker: WalkerModel, data: mujoco.MjData, state: FloatArray) -> None:
+    """``mj_resetData`` (zeroes warm start, contacts, warnings, time), set ``state``, forward."""
+    mujoco.mj_resetData(walker.model, data)
+    mujoco.mj_setState(walker.model, data, state, FULL)
+    mujoco.mj_forward(walker.model, data)
+
+
+def open_loop_controls(walker: WalkerModel, steps: int, u: float = 0.0) -> FloatArray:
+    """(steps * substeps, 6) hip targets of a constant-``u`` gait, for ``mujoco.rollout``."""
+    gait = walker.gait()
+    ctrl = np.array([gait.step(u) for _ in range(steps)], dtype=float).reshape(steps, 6)
+    return np.repeat(ctrl, walker.substeps, axis=0)
+
+
+def check_state(model: mujoco.MjModel, data: mujoco.MjData) -> str | None:
+    """Why the simulation can no longer be trusted, or ``None`` (about 5 us a call).
+
+    Numerical: ``"NaN in qpos"``/``qvel``, ``"MuJoCo warning: mjWARN_..."`` (after a bad
+    acceleration MuJoCo resets the data itself, so the sticky warning counter is what is
+    left), ``"body flung away"``, ``"body spinning"``. Physical: ``"body flipped"`` (body z
+    axis below the horizontal), ``"body left the heightfield"``. Assumes the torso's free
+    joint is the model's first joint, as :func:`build_model` makes it.
+    """
+    q, v = data.qpos.tolist(), data.qvel.tolist()
+    if not math.isfinite(sum(q)):
+        return "NaN in qpos"
+    if not math.isfinite(sum(v)):
+        return "NaN in qvel"
+    warnings = data.warning.number
+    if warnings.any():
+        return f"MuJoCo warning: {mujoco.mjtWarning(int(np.flatnonzero(warnings)[0])).name}"
+    x, y, z, _, qx, qy, _ = q[:7]
+    vx, vy, vz, wx, wy, wz = v[:6]
+    if abs(z) > 1.0 or vx * vx + vy * vy + vz * vz > MAX_SPEED**2:
+        return "body flung away"
+    if wx * wx + wy * wy + wz * wz > MAX_SPIN**2:
+        return "body spinning"
+    if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.0:
+        return "body flipped"
+    if model.nhfield and max(abs(x), abs(y)) > model.hfield_size[0, 0]:
+        return "body left the heightfield"
+    return None
