@@ -183,7 +183,7 @@ def run_episode(
             failure = f"non-finite {exc}"
     if metrics is not None and metrics.distance < scenario.min_progress:
         failure = (
-            f"did not move: {metrics.distance * 100:.1f} cm along the path "
+            f"did not move: {round(metrics.distance * 100, 1) + 0.0:.1f} cm along the path "
             f"(minimum {scenario.min_progress * 100:.1f} cm)"
         )
     value = math.inf if failure else objective(metrics, scenario.objective_terms)  # type: ignore[arg-type]

@@ -131,13 +131,13 @@ class PurePursuit(SpecModel):
 
     kind: Literal["pure_pursuit"] = Field("pure_pursuit", description="Controller kind.")
     lookahead: Annotated[float, Field(gt=0, le=2)] = Field(
-        0.08, description="Distance along the path to the aimed-at point [m]."
+        0.05, description="Distance along the path to the aimed-at point [m]."
     )
     gain: NonNegative = Field(
-        1.5, description="Steering command per radian of heading error [1/rad]."
+        3.0, description="Steering command per radian of heading error [1/rad]."
     )
     max_steer: Annotated[float, Field(ge=0, le=1)] = Field(
-        0.6, description="Saturation of the left/right speed difference [-, fraction of speed]."
+        1.0, description="Saturation of the steering command [-]; 1 = the gait's full turn."
     )
 
 
@@ -155,10 +155,10 @@ class LineSensor(SpecModel):
         0.0, le=0.5, description="Standard deviation of the sensed line offset [m]."
     )
     gain: NonNegative = Field(
-        12.0, description="Steering command per metre of sensed line offset [1/m]."
+        25.0, description="Steering command per metre of sensed line offset [1/m]."
     )
     max_steer: Annotated[float, Field(ge=0, le=1)] = Field(
-        0.6, description="Saturation of the left/right speed difference [-, fraction of speed]."
+        1.0, description="Saturation of the steering command [-]; 1 = the gait's full turn."
     )
 
 

@@ -1,0 +1,174 @@
+"""Benchmark: episodes per second of roachevo's evaluator against the C floor and dm-control.
+
+For the same designs and seeds, on flat and hilly ground, with 1 and 2 worker processes, it
+measures (model compilation included everywhere):
+
+- ``c_floor``: ``mujoco.rollout`` replaying, in C, the exact hip controls roachevo's evaluator
+  applied (recorded first, outside the timing): the physics alone, the ceiling;
+- ``dm_control``: a plain ``dm_control`` ``env.step`` loop with the Python steering controller;
+- ``roachevo``: ``roachevo.sim.evaluate.evaluate_design`` (closed loop, metrics included).
+
+It prints the rates and the ratios roachevo / C floor (goal >= 0.7) and roachevo / dm-control
+(goal >= 3). Run from the repository root::
+
+    python bench/evaluate.py [--designs 6] [--repeats 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import math
+import multiprocessing
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = {"flat": "flat-straight.yaml", "hills": "hilly-straight.yaml"}
+
+
+@functools.cache
+def _scenario(kind: str):
+    from roachevo.sim.episode import Scenario
+    from roachevo.spec.loader import load_spec
+
+    return Scenario.from_spec(load_spec(ROOT / "examples" / SCENARIOS[kind]).spec)
+
+
+@functools.cache
+def _designs(kind: str, n: int) -> list:
+    from roachevo.design.constraints import sample_feasible
+    from roachevo.design.genome import DesignSpace, design_from_tip
+
+    sc = _scenario(kind)
+    space = DesignSpace(sc.spec.design_space)
+    rng = np.random.default_rng(0)
+    designs = [design_from_tip(sc.spec.robot.standard_tip)]
+    while len(designs) < n:
+        design = space.decode(sample_feasible(space, sc.spec, rng))
+        if _run_roachevo(kind, design, record=True) is not None:  # skip designs that flip
+            designs.append(design)
+    return designs
+
+
+def _run_roachevo(kind: str, design, record: bool = False):
+    from roachevo.sim.episode import run_episode
+
+    result = run_episode(_scenario(kind), design, 0, keep_recording=record)
+    if record:
+        return result.recording.steer if result.ok else None
+    return result.objective
+
+
+@functools.cache
+def _controls(kind: str, n: int, index: int) -> np.ndarray:
+    """The hip controls roachevo applied to design ``index``, per physics step."""
+    design = _designs(kind, n)[index]
+    steer = _run_roachevo(kind, design, record=True)
+    sc = _scenario(kind)
+    walker = sc.build(design)
+    gait = walker.gait()
+    ctrl = np.array([gait.step(float(u)) for u in steer])
+    return np.repeat(ctrl, walker.substeps, axis=0)
+
+
+def _run_c_floor(kind: str, design, controls: np.ndarray) -> float:
+    import mujoco
+    from mujoco import rollout
+
+    from roachevo.sim.walker import initial_state
+
+    sc = _scenario(kind)
+    walker = sc.build(design)
+    data = mujoco.MjData(walker.model)
+    x0, y0, heading = sc.path.start_pose()
+    state = initial_state(walker, 0, (x0, y0), heading, scratch=data)
+    rollout.rollout(walker.model, data, state, controls)
+    return 0.0
+
+
+def _run_dm_control(kind: str, design) -> float:
+    from roachevo.sim.scenario import controller_from_spec
+    from roachevo.sim.task import make_environment
+
+    sc = _scenario(kind)
+    env = make_environment(sc, design, seed=0, draw_path=False)
+    controller = controller_from_spec(sc.controller, sc.path)
+    controller.reset(0)
+    step = env.reset()
+    total = 0.0
+    while not step.last():
+        q = env.physics.data.qpos
+        yaw = math.atan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2))
+        step = env.step([controller.steer(float(q[0]), float(q[1]), yaw)])
+        total += step.reward
+    return total
+
+
+def _job(args: tuple) -> float:
+    method, kind, n, index = args
+    design = _designs(kind, n)[index]
+    if method == "c_floor":
+        return _run_c_floor(kind, design, _controls(kind, n, index))
+    if method == "dm_control":
+        return _run_dm_control(kind, design)
+    return _run_roachevo(kind, design)
+
+
+def _prepare(n: int) -> None:
+    """Pool initializer: build every scenario, design and control sequence before timing."""
+    import roachevo.sim.task  # noqa: F401  (dm_control import, outside the timing)
+
+    for kind in SCENARIOS:
+        for index in range(n):
+            _controls(kind, n, index)
+
+
+def measure(method: str, kind: str, n: int, workers: int, pool) -> float:
+    """Episodes per second of ``method`` over the ``n`` designs."""
+    jobs = [(method, kind, n, index) for index in range(n)]
+    start = time.perf_counter()
+    if workers == 1:
+        for job in jobs:
+            _job(job)
+    else:
+        pool.map(_job, jobs, chunksize=1)
+    return len(jobs) / (time.perf_counter() - start)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--designs", type=int, default=6, help="designs per scenario")
+    parser.add_argument("--repeats", type=int, default=2, help="best of N timings")
+    args = parser.parse_args()
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    sys.path.insert(0, str(ROOT))
+    ctx = multiprocessing.get_context("spawn")
+    print(
+        f"{'scenario':8} {'workers':>7} {'c_floor':>9} {'dm_control':>10} {'roachevo':>9} "
+        f"{'vs C floor':>10} {'vs dm_control':>13}   [episodes/s]"
+    )
+    n = args.designs
+    _prepare(n)
+    with ctx.Pool(2, initializer=_prepare, initargs=(n,)) as pool:
+        for kind in SCENARIOS:
+            for workers in (1, 2):
+                rates = {
+                    m: max(measure(m, kind, n, workers, pool) for _ in range(args.repeats))
+                    for m in ("c_floor", "dm_control", "roachevo")
+                }
+                print(
+                    f"{kind:8} {workers:>7} {rates['c_floor']:>9.1f} {rates['dm_control']:>10.1f} "
+                    f"{rates['roachevo']:>9.1f} {rates['roachevo'] / rates['c_floor']:>10.2f}x "
+                    f"{rates['roachevo'] / rates['dm_control']:>12.2f}x"
+                )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

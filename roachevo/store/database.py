@@ -1,0 +1,358 @@
+"""``run.sqlite``: every evaluation and every generation summary of a run.
+
+SQLite in WAL mode with ``synchronous=FULL`` (a committed transaction survives a power loss;
+readers in other processes see the last commit while a writer writes). ``PRAGMA application_id``
+is ``0x52455631`` ("REV1") and ``meta(key, value)`` holds ``schema_version``. Tables::
+
+    evaluations(id INTEGER PRIMARY KEY, generation, iteration, candidate INT, role TEXT,
+                design TEXT (JSON object, SI units), genome TEXT (JSON list) NULL,
+                objective REAL NULL, feasible INT 0/1, failure TEXT NULL,
+                metrics TEXT (JSON object name -> number), seeds TEXT (JSON list of ints),
+                wall_time REAL, UNIQUE(generation, iteration, candidate, role))
+    generations(generation INTEGER PRIMARY KEY, candidate_design TEXT, best_design TEXT,
+                best_objective REAL NULL, best_so_far REAL NULL, standard_objective REAL NULL,
+                evaluations INT, failures INT, wall_time REAL, metrics TEXT)
+
+An objective column is NULL when the Python value is not finite (inf, NaN) or ``None``; NULL
+reads back as ``math.inf``. JSON is written with sorted keys; non-finite metrics are written as the
+``Infinity``/``NaN`` tokens Python's json reads back. Every sqlite3 error becomes a
+:class:`StoreError` naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager, suppress
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any, TypeVar
+
+from roachevo.store.manifest import StoreError
+
+SCHEMA_VERSION = 1
+APPLICATION_ID = 0x52455631
+_SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE evaluations (
+    id INTEGER PRIMARY KEY, generation INT NOT NULL, iteration INT NOT NULL,
+    candidate INT NOT NULL, role TEXT NOT NULL, design TEXT NOT NULL, genome TEXT,
+    objective REAL, feasible INT NOT NULL, failure TEXT, metrics TEXT NOT NULL,
+    seeds TEXT NOT NULL, wall_time REAL NOT NULL,
+    UNIQUE (generation, iteration, candidate, role));
+CREATE TABLE generations (
+    generation INTEGER PRIMARY KEY, candidate_design TEXT NOT NULL, best_design TEXT NOT NULL,
+    best_objective REAL, best_so_far REAL, standard_objective REAL,
+    evaluations INT NOT NULL, failures INT NOT NULL, wall_time REAL NOT NULL,
+    metrics TEXT NOT NULL);
+"""
+_Row = TypeVar("_Row", "EvaluationRow", "GenerationRow")
+_EVAL_ORDER = "generation, iteration, role, candidate"
+_PROBLEMS = {
+    5: "the database is locked by another process",
+    6: "the database is locked by another connection",
+    8: "the database is read-only here",
+    10: "I/O error (failing disk or file removed?)",
+    11: "the database is corrupted",
+    13: "disk full; free some space, then `roachevo resume` continues the run",
+    14: "cannot open the database file",
+    26: "not a SQLite database (corrupted, or not a roachevo file)",
+}
+
+
+@dataclass(frozen=True)
+class EvaluationRow:
+    """One evaluated design; ``objective`` is ``math.inf`` for failed or infeasible ones."""
+
+    generation: int
+    iteration: int
+    candidate: int
+    role: str
+    design: dict[str, Any]
+    genome: tuple[float, ...] | None
+    objective: float
+    feasible: bool
+    failure: str | None
+    metrics: dict[str, float]
+    seeds: tuple[int, ...]
+    wall_time: float
+    id: int | None = None
+
+    def __post_init__(self) -> None:
+        genome = None if self.genome is None else tuple(float(g) for g in self.genome)
+        object.__setattr__(self, "genome", genome)
+        object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
+
+
+@dataclass(frozen=True)
+class GenerationRow:
+    """The summary of one generation; non-finite objectives are ``math.inf``."""
+
+    generation: int
+    candidate_design: dict[str, Any]
+    best_design: dict[str, Any]
+    best_objective: float
+    best_so_far: float
+    standard_objective: float
+    evaluations: int
+    failures: int
+    wall_time: float
+    metrics: dict[str, float]
+
+
+_JSON_COLUMNS = {"design", "genome", "metrics", "seeds", "candidate_design", "best_design"}
+_REAL_COLUMNS = {"objective", "best_objective", "best_so_far", "standard_objective"}
+
+
+def _json(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, default=_plain)
+
+
+def _plain(value: Any) -> Any:
+    tolist = getattr(value, "tolist", None)  # numpy scalars and arrays
+    if callable(tolist):
+        return tolist()
+    raise TypeError(f"cannot store a {type(value).__name__} as JSON")
+
+
+def _encode(column: str, value: Any) -> Any:
+    """Python value -> SQLite value of ``column``."""
+    if column in _REAL_COLUMNS:
+        return None if value is None or not math.isfinite(value) else float(value)
+    if column in _JSON_COLUMNS:
+        return None if value is None else _json(value)
+    if column == "feasible":
+        return int(bool(value))
+    return value
+
+
+def _decode(column: str, value: Any) -> Any:
+    """SQLite value of ``column`` -> Python value."""
+    if column in _REAL_COLUMNS:
+        return math.inf if value is None else float(value)
+    if column in _JSON_COLUMNS:
+        return None if value is None else json.loads(value)
+    if column == "feasible":
+        return bool(value)
+    return value
+
+
+def _params(row: EvaluationRow | GenerationRow, columns: list[str]) -> list[Any]:
+    return [_encode(c, getattr(row, c)) for c in columns]
+
+
+def _from_sql(cls: type[_Row], r: sqlite3.Row) -> _Row:
+    names = r.keys()
+    return cls(**{c: _decode(c, r[c]) for c in names})
+
+
+_EVAL_COLUMNS = [f.name for f in fields(EvaluationRow) if f.name != "id"]
+_GEN_COLUMNS = [f.name for f in fields(GenerationRow)]
+
+
+def _insert(table: str, columns: list[str]) -> str:
+    return f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})"
+
+
+class Database:
+    """A connection to ``run.sqlite``; use :meth:`create`, :meth:`open` or :func:`open_readonly`.
+
+    Writers must hold the run lock. Methods raise :class:`StoreError`, never ``sqlite3.Error``.
+    """
+
+    def __init__(self, path: Path, conn: sqlite3.Connection, readonly: bool) -> None:
+        self.path = path
+        self.readonly = readonly
+        self._conn = conn
+
+    @classmethod
+    def create(cls, path: str | Path) -> Database:
+        """Create a new, empty database at ``path`` (which must not exist)."""
+        path = Path(path)
+        if path.exists():
+            raise StoreError(f"{path}: already exists")
+        db = cls._connect(path, "rwc", readonly=False)
+        with db._guard("creating the schema"):
+            db._conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+            db._conn.executescript(
+                f"BEGIN; {_SCHEMA} INSERT INTO meta VALUES ('schema_version', "
+                f"'{SCHEMA_VERSION}'); COMMIT;"
+            )
+        return db
+
+    @classmethod
+    def open(cls, path: str | Path) -> Database:
+        """Open an existing database for writing (checks integrity and schema version)."""
+        return cls._connect(Path(path), "rw", readonly=False)._checked()
+
+    @classmethod
+    def _connect(cls, path: Path, mode: str, readonly: bool) -> Database:
+        if mode != "rwc" and not path.is_file():
+            raise StoreError(f"{path}: no such file")
+        uri = f"{path.resolve().as_uri()}?mode={mode}"
+        try:
+            conn = sqlite3.connect(uri, uri=True, timeout=30.0, isolation_level=None)
+        except sqlite3.Error as exc:
+            raise _problem(path, exc, "opening") from None
+        conn.row_factory = sqlite3.Row
+        db = cls(path, conn, readonly)
+        with db._guard("opening"):
+            if not readonly:
+                conn.execute("PRAGMA journal_mode = WAL")
+                conn.execute("PRAGMA synchronous = FULL")
+        return db
+
+    def _checked(self) -> Database:
+        try:
+            with self._guard("checking"):
+                self._check()
+        except StoreError:
+            self.close()
+            raise
+        return self
+
+    def _check(self) -> None:
+        conn = self._conn
+        status = conn.execute("PRAGMA quick_check").fetchone()[0]
+        if status != "ok":
+            raise StoreError(f"{self.path}: the database is corrupted ({status})")
+        app = conn.execute("PRAGMA application_id").fetchone()[0]
+        names = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if app != APPLICATION_ID or not {"meta", "evaluations", "generations"} <= names:
+            raise StoreError(f"{self.path}: a SQLite database, but not a roachevo run database")
+        row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        version = int(row[0]) if row is not None and str(row[0]).isdigit() else None
+        if version is None:
+            raise StoreError(f"{self.path}: no schema_version in its meta table")
+        if version > SCHEMA_VERSION:
+            raise StoreError(
+                f"{self.path}: schema_version {version} was written by a newer roachevo "
+                f"(this one reads {SCHEMA_VERSION}); upgrade roachevo"
+            )
+
+    @contextmanager
+    def _guard(self, doing: str) -> Iterator[None]:
+        try:
+            yield
+        except sqlite3.Error as exc:
+            raise _problem(self.path, exc, doing) from None
+
+    @contextmanager
+    def transaction(self) -> Iterator[sqlite3.Connection]:
+        """``BEGIN IMMEDIATE`` ... ``COMMIT`` (rolled back on any error)."""
+        with self._guard("writing"):
+            self._conn.execute("BEGIN IMMEDIATE")
+            try:
+                yield self._conn
+                self._conn.execute("COMMIT")
+            except BaseException:
+                self._rollback()
+                raise
+
+    def _rollback(self) -> None:
+        with suppress(sqlite3.Error):  # the original error is the one worth reporting
+            if self._conn.in_transaction:
+                self._conn.execute("ROLLBACK")
+
+    def add_evaluations(self, rows: Iterable[EvaluationRow]) -> None:
+        """Insert evaluation rows in one transaction; a duplicate key stores none of them."""
+        sql = _insert("evaluations", _EVAL_COLUMNS)
+        with self.transaction() as conn:
+            for row in rows:
+                try:
+                    conn.execute(sql, _params(row, _EVAL_COLUMNS))
+                except sqlite3.IntegrityError:
+                    raise StoreError(
+                        f"{self.path}: evaluation (generation {row.generation}, iteration "
+                        f"{row.iteration}, candidate {row.candidate}, role {row.role!r}) is "
+                        "already stored; nothing of this batch was written"
+                    ) from None
+
+    def add_generation(self, row: GenerationRow) -> None:
+        """Insert the summary of one generation."""
+        with self.transaction() as conn:
+            try:
+                conn.execute(_insert("generations", _GEN_COLUMNS), _params(row, _GEN_COLUMNS))
+            except sqlite3.IntegrityError:
+                raise StoreError(
+                    f"{self.path}: generation {row.generation} is already stored"
+                ) from None
+
+    def _select(self, sql: str, params: tuple[Any, ...] = ()) -> list[sqlite3.Row]:
+        with self._guard("reading"):
+            return self._conn.execute(sql, params).fetchall()
+
+    def evaluations(
+        self, generation: int | None = None, role: str | None = None
+    ) -> list[EvaluationRow]:
+        """Evaluation rows, filtered, ordered by generation, iteration, role, candidate."""
+        where, params = _filters(generation, role)
+        sql = f"SELECT * FROM evaluations{where} ORDER BY {_EVAL_ORDER}"
+        return [_from_sql(EvaluationRow, r) for r in self._select(sql, params)]
+
+    def count_evaluations(self, generation: int | None = None, role: str | None = None) -> int:
+        """How many evaluation rows match."""
+        where, params = _filters(generation, role)
+        return int(self._select(f"SELECT COUNT(*) FROM evaluations{where}", params)[0][0])
+
+    def generations(self) -> list[GenerationRow]:
+        """Every generation row, in order."""
+        return [
+            _from_sql(GenerationRow, r)
+            for r in self._select("SELECT * FROM generations ORDER BY 1")
+        ]
+
+    def last_generation(self) -> int | None:
+        """The highest generation with a summary row, or ``None``."""
+        value = self._select("SELECT MAX(generation) FROM generations")[0][0]
+        return None if value is None else int(value)
+
+    def delete_after(self, generation: int) -> int:
+        """Remove evaluation and generation rows with generation > ``generation``; count them."""
+        with self.transaction() as conn:
+            a = conn.execute("DELETE FROM evaluations WHERE generation > ?", (generation,))
+            b = conn.execute("DELETE FROM generations WHERE generation > ?", (generation,))
+            return int(a.rowcount + b.rowcount)
+
+    def dump_rows(self, exclude: Iterable[str] = ("id", "wall_time")) -> list[tuple[Any, ...]]:
+        """Every row of both tables as ``(table, *stored values)``, canonically ordered."""
+        skip = set(exclude)
+        out: list[tuple[Any, ...]] = []
+        tables = (
+            ("evaluations", ["id", *_EVAL_COLUMNS], _EVAL_ORDER),
+            ("generations", _GEN_COLUMNS, "generation"),
+        )
+        for table, columns, order in tables:
+            names = ", ".join(c for c in columns if c not in skip)
+            rows = self._select(f"SELECT {names} FROM {table} ORDER BY {order}")
+            out.extend((table, *r) for r in rows)
+        return out
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._conn.close()
+
+    def __enter__(self) -> Database:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+def open_readonly(path: str | Path) -> Database:
+    """Open for reading only (``mode=ro``): safe while another process writes."""
+    return Database._connect(Path(path), "ro", readonly=True)._checked()
+
+
+def _filters(generation: int | None, role: str | None) -> tuple[str, tuple[Any, ...]]:
+    pairs = [(c, v) for c, v in (("generation", generation), ("role", role)) if v is not None]
+    where = " AND ".join(f"{c} = ?" for c, _ in pairs)
+    return (f" WHERE {where}" if pairs else ""), tuple(v for _, v in pairs)
+
+
+def _problem(path: Path, exc: sqlite3.Error, doing: str) -> StoreError:
+    code = getattr(exc, "sqlite_errorcode", None)
+    problem = _PROBLEMS.get(code & 0xFF) if isinstance(code, int) else None
+    return StoreError(f"{path}: {problem or str(exc)} (while {doing})")
