@@ -29,6 +29,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = {"flat": "flat-straight.yaml", "hills": "hilly-straight.yaml"}
+METHODS = ("c_floor", "dm_control", "roachevo")
 
 
 @functools.cache
@@ -143,7 +144,7 @@ def measure(method: str, kind: str, n: int, workers: int, pool) -> float:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=6, help="designs per scenario")
-    parser.add_argument("--repeats", type=int, default=2, help="best of N timings")
+    parser.add_argument("--repeats", type=int, default=3, help="best of N timings")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -158,10 +159,10 @@ def main() -> int:
     with ctx.Pool(2, initializer=_prepare, initargs=(n,)) as pool:
         for kind in SCENARIOS:
             for workers in (1, 2):
-                rates = {
-                    m: max(measure(m, kind, n, workers, pool) for _ in range(args.repeats))
-                    for m in ("c_floor", "dm_control", "roachevo")
-                }
+                rates = dict.fromkeys(METHODS, 0.0)
+                for _ in range(args.repeats):  # interleaved, so drift hits every method alike
+                    for m in METHODS:
+                        rates[m] = max(rates[m], measure(m, kind, n, workers, pool))
                 print(
                     f"{kind:8} {workers:>7} {rates['c_floor']:>9.1f} {rates['dm_control']:>10.1f} "
                     f"{rates['roachevo']:>9.1f} {rates['roachevo'] / rates['c_floor']:>10.2f}x "
