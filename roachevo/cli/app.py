@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from roachevo import __version__
-from roachevo.cli import evaluate_command, spec_commands
+from roachevo.cli import evaluate_command, run_commands, spec_commands
 from roachevo.cli.console import err
 
 app = typer.Typer(
@@ -40,6 +40,9 @@ app.command()(spec_commands.validate)
 app.command()(spec_commands.schema)
 app.command()(spec_commands.init)
 app.command()(evaluate_command.evaluate)
+app.command()(run_commands.run)
+app.command()(run_commands.resume)
+app.command()(run_commands.show)
 
 
 def main() -> None:

@@ -72,6 +72,26 @@ class RunLock:
         self._write_holder(fd)
         return self
 
+    def held_elsewhere(self) -> bool:
+        """Whether some other open lock (another process, usually) holds this run now."""
+        if self._fd is not None:
+            return False
+        try:
+            fd = os.open(self.path, os.O_RDONLY)
+        except OSError:
+            return False
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        except OSError:
+            return False
+        else:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            return False
+        finally:
+            os.close(fd)
+
     def _write_holder(self, fd: int) -> None:
         line = json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "since": utc_now()})
         try:

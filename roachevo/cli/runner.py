@@ -1,0 +1,175 @@
+"""Start and resume runs: wire the loop, the backend, the store and the display together.
+
+Crash consistency: the rows of generation g are committed when the loop reports them; the
+checkpoint "after generation g" is written only once the generation's summary row is
+committed. Resuming loads the newest valid checkpoint, deletes every row of later
+generations (work done after it, possibly half a generation) and continues, so the final
+database equals an uninterrupted run's, row for row.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from roachevo.backends.registry import make_backend
+from roachevo.evolve.events import EvaluationsDone, Event, GenerationFinished
+from roachevo.evolve.loop import Evolution
+from roachevo.sim.evaluate import Evaluation
+from roachevo.spec.loader import LoadedSpec
+from roachevo.store import Database, EvaluationRow, GenerationRow, RunDir, StoreError
+
+
+def _row(g: int, i: int, c: int, role: str, genome: Any, result: Evaluation) -> EvaluationRow:
+    return EvaluationRow(
+        generation=g,
+        iteration=i,
+        candidate=c,
+        role=role,
+        design=result.design.to_dict(),
+        genome=None if genome is None else tuple(genome.to_list()),
+        objective=result.objective,
+        feasible=result.feasibility.feasible,
+        failure=result.failure,
+        metrics=result.metrics,
+        seeds=result.seeds,
+        wall_time=result.wall_time,
+    )
+
+
+class StoreWriter:
+    """Subscriber: evaluation rows, generation rows, manifest progress and checkpoints."""
+
+    def __init__(self, run: RunDir, db: Database, checkpoint_every: int, total: int):
+        self.run = run
+        self.db = db
+        self.every = checkpoint_every
+        self.total = total
+        self.saved_generation = -1
+        self._pending: tuple[int, dict[str, Any]] | None = None
+
+    def __call__(self, event: Event) -> None:
+        """Persist what the loop reports."""
+        if isinstance(event, EvaluationsDone):
+            rows = [
+                _row(event.generation, event.iteration, c, event.role, genome, result)
+                for c, (genome, result) in enumerate(
+                    zip(event.genomes, event.evaluations, strict=True)
+                )
+            ]
+            self.db.add_evaluations(rows)
+        elif isinstance(event, GenerationFinished):
+            self._finish(event)
+
+    def _finish(self, event: GenerationFinished) -> None:
+        best_so_far = event.best_so_far or {}
+        self.db.add_generation(
+            GenerationRow(
+                generation=event.generation,
+                candidate_design=event.candidate.to_dict(),
+                best_design=event.best.design.to_dict(),
+                best_objective=event.best.objective,
+                best_so_far=float(best_so_far.get("objective", float("inf"))),
+                standard_objective=event.standard.objective,
+                evaluations=event.evaluations,
+                failures=event.failures,
+                wall_time=event.wall_time,
+                metrics=event.best.metrics,
+            )
+        )
+        done = event.generation + 1
+        self._pending = (done, event.snapshot)
+        if done % self.every == 0 or done >= self.total:
+            self.flush()
+        self.run.update_manifest(generations_done=done)
+
+    def flush(self) -> None:
+        """Write the newest finished generation's snapshot, if not yet on disk."""
+        if self._pending is not None and self._pending[0] > self.saved_generation:
+            generation, snapshot = self._pending
+            self.run.save_checkpoint(generation, snapshot)
+            self.saved_generation = generation
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a run ended."""
+
+    run: RunDir
+    status: str  # finished | interrupted | failed
+    message: str
+
+
+def start_run(
+    loaded: LoadedSpec, runs_dir: Path, workers: int | None, display: Any, command: list[str]
+) -> Outcome:
+    """Create the run directory and run the spec from generation 0."""
+    spec = loaded.spec
+    run = RunDir.create(runs_dir, spec.name, loaded, spec.evolution.generations, command)
+    with run.lock():
+        return _drive(run, loaded, None, spec.evolution.generations, workers, display)
+
+
+def resume_run(
+    run_dir: Path, generations: int | None, workers: int | None, display: Any
+) -> Outcome:
+    """Continue a run from its last checkpoint (``generations`` extends a finished run)."""
+    run = RunDir.open(run_dir)
+    with run.lock():
+        loaded = run.loaded_spec()
+        checkpoint = run.load_checkpoint()
+        total = generations or int(run.manifest().get("generations_planned") or 0)
+        total = total or loaded.spec.evolution.generations
+        done = checkpoint[0] if checkpoint else 0
+        if total < done:
+            raise StoreError(
+                f"{run.path}: {done} generations are already done; "
+                f"--generations must be at least {done}"
+            )
+        if checkpoint and checkpoint[2]:
+            print(f"warning: {checkpoint[2]}", file=sys.stderr)
+        return _drive(run, loaded, checkpoint, total, workers, display)
+
+
+def _drive(
+    run: RunDir,
+    loaded: LoadedSpec,
+    checkpoint: tuple[int, Any, str | None] | None,
+    total: int,
+    workers: int | None,
+    display: Any,
+) -> Outcome:
+    spec = loaded.spec
+    with run.database() as db, make_backend(spec, workers) as backend:
+        done = checkpoint[0] if checkpoint else 0
+        db.delete_after(done - 1)
+        evolution = Evolution(spec, backend)
+        if checkpoint is not None:
+            evolution.restore(checkpoint[1])
+        writer = StoreWriter(run, db, spec.output.checkpoint_every, total)
+        writer.saved_generation = done
+        evolution.bus.subscribe(writer)
+        evolution.bus.subscribe(display)
+        run.update_manifest(status="running", generations_planned=total, message="")
+        try:
+            with display:
+                evolution.run(total)
+        except KeyboardInterrupt:
+            writer.flush()
+            g = writer.saved_generation
+            message = f"interrupted after generation {g}; resume with: roachevo resume {run.path}"
+            run.update_manifest(status="interrupted", message=message)
+            return Outcome(run, "interrupted", message)
+        except Exception as exc:
+            writer_message = f"{type(exc).__name__}: {exc}"
+            try:
+                writer.flush()
+                run.update_manifest(status="failed", message=writer_message)
+            except StoreError:
+                pass
+            raise
+        writer.flush()
+        run.update_manifest(status="finished", message="")
+        return Outcome(run, "finished", f"finished {total} generations")

@@ -1,0 +1,283 @@
+"""``roachevo run``, ``resume`` and ``show``: reproducibility, kills, resume = uninterrupted."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from roachevo.cli.app import app
+from roachevo.store import RunDir
+
+from .conftest import ROOT
+
+pytestmark = pytest.mark.slow
+runner = CliRunner()
+QUICK = str(ROOT / "examples" / "quickstart.yaml")
+# A small but complete run: 4 generations x 2 iterations x 4 designs, 300-step episodes.
+SMALL = [
+    "--set",
+    "evolution.generations=4",
+    "--set",
+    "optimiser.population=4",
+    "--set",
+    "optimiser.iterations=2",
+    "--set",
+    "episode.steps=300",
+]
+
+
+def run_cli(*args: str) -> object:
+    result = runner.invoke(app, list(args))
+    assert "Traceback" not in result.output, result.output
+    return result
+
+
+def rows(run_dir: Path) -> list[tuple]:
+    with RunDir.open(run_dir).database(readonly=True) as db:
+        return db.dump_rows()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """One uninterrupted small run that the other tests compare against."""
+    runs = tmp_path_factory.mktemp("ref")
+    result = run_cli("run", QUICK, "--runs-dir", str(runs), *SMALL, "--json")
+    assert result.exit_code == 0, result.stderr
+    return runs / "quickstart"
+
+
+def test_run_end_to_end_and_show(reference: Path) -> None:
+    summary = json.loads(run_cli("show", str(reference), "--json").stdout)
+    assert summary["status"] == "finished"
+    assert summary["generations_done"] == 4
+    assert summary["evaluations"] == 4 * 2 * 4
+    best = summary["best"]
+    assert set(best) >= {"design", "objective", "metrics"}
+    assert best["objective"] <= summary["initial"]["objective"]
+    manifest = json.loads((reference / "manifest.json").read_text())
+    assert {"roachevo", "mujoco", "dm_control", "torch", "numpy", "python"} <= set(
+        manifest["versions"]
+    )
+    spec_text = (reference / "spec.yaml").read_text()
+    assert "generations: 4" in spec_text and "population: 4" in spec_text
+    # every generation has its standard-leg reference and one summary row
+    with RunDir.open(reference).database(readonly=True) as db:
+        assert len(db.evaluations(role="standard")) == 4
+        assert len(db.evaluations(role="initial")) == 1
+        assert [g.generation for g in db.generations()] == [0, 1, 2, 3]
+    human = run_cli("show", str(reference))
+    assert "final (best)" in human.stderr and "N m/rad" in human.stderr
+
+
+def test_same_spec_and_seed_give_identical_databases(reference: Path, tmp_path: Path) -> None:
+    result = run_cli("run", QUICK, "--runs-dir", str(tmp_path), *SMALL)
+    assert result.exit_code == 0, result.stderr
+    assert rows(tmp_path / "quickstart") == rows(reference)
+
+
+def test_process_backend_with_two_workers_matches_serial(reference: Path, tmp_path: Path) -> None:
+    result = run_cli(
+        "run",
+        QUICK,
+        "--runs-dir",
+        str(tmp_path),
+        *SMALL,
+        "--set",
+        "evaluation.backend=process",
+        "--workers",
+        "2",
+    )
+    assert result.exit_code == 0, result.stderr
+    serial, process = rows(reference), rows(tmp_path / "quickstart")
+    # the spec differs only in its backend, not in any stored evaluation
+    assert process == serial
+
+
+def test_a_different_seed_gives_a_different_run(reference: Path, tmp_path: Path) -> None:
+    result = run_cli("run", QUICK, "--runs-dir", str(tmp_path), *SMALL, "--seed", "1")
+    assert result.exit_code == 0
+    assert rows(tmp_path / "quickstart") != rows(reference)
+
+
+def test_existing_run_dir_is_refused(reference: Path) -> None:
+    result = run_cli("run", QUICK, "--runs-dir", str(reference.parent), *SMALL)
+    assert result.exit_code == 2
+    assert "roachevo resume" in result.stderr
+
+
+def test_resume_extends_a_finished_run(reference: Path, tmp_path: Path) -> None:
+    short = [a if a != "evolution.generations=4" else "evolution.generations=2" for a in SMALL]
+    assert run_cli("run", QUICK, "--runs-dir", str(tmp_path), *short).exit_code == 0
+    result = run_cli("resume", str(tmp_path / "quickstart"), "--generations", "4")
+    assert result.exit_code == 0, result.stderr
+    assert rows(tmp_path / "quickstart") == rows(reference)
+    refused = run_cli("resume", str(tmp_path / "quickstart"), "--generations", "3")
+    assert refused.exit_code == 2 and "at least 4" in refused.stderr
+
+
+def test_resume_refuses_an_edited_spec_and_non_runs(reference: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "edited"
+    subprocess.run(["cp", "-r", str(reference), str(copy)], check=True)
+    spec = copy / "spec.yaml"
+    spec.write_text(spec.read_text().replace("seed: 0", "seed: 3"))
+    result = run_cli("resume", str(copy))
+    assert result.exit_code == 2 and "spec" in result.stderr and "hash" in result.stderr
+    result = run_cli("resume", str(tmp_path))
+    assert result.exit_code == 2 and "not a roachevo run directory" in result.stderr
+    result = run_cli("resume", str(tmp_path / "missing"))
+    assert result.exit_code == 2 and "no such run directory" in result.stderr
+
+
+KILLER = textwrap.dedent(
+    """
+    import os, signal, sys
+    import roachevo.store.checkpoint as ck
+    import roachevo.store.database as db
+    mode, count = sys.argv[1], int(sys.argv[2])
+    calls = {"n": 0}
+
+    def die():
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    def counted(original, before):
+        def wrapper(*args, **kwargs):
+            calls["n"] += 1
+            if calls["n"] == count and before:
+                die()
+            out = original(*args, **kwargs)
+            if calls["n"] == count and not before:
+                die()
+            return out
+        return wrapper
+
+    if mode == "evaluations":  # killed right after committing the n-th batch of rows
+        db.Database.add_evaluations = counted(db.Database.add_evaluations, before=False)
+    elif mode == "generation":  # killed just before the n-th generation row
+        db.Database.add_generation = counted(db.Database.add_generation, before=True)
+    elif mode == "checkpoint":  # killed half-way through writing the n-th checkpoint file
+        real_write = ck.write_fsync
+        def torn_write(path, data):
+            calls["n"] += 1
+            if calls["n"] == count:
+                real_write(path, data[: len(data) // 2])
+                die()
+            return real_write(path, data)
+        ck.write_fsync = torn_write
+    from roachevo.cli.app import main
+    sys.argv = ["roachevo", *sys.argv[3:]]
+    main()
+    """
+)
+
+
+@pytest.mark.parametrize(
+    ("mode", "count"),
+    [
+        ("evaluations", 1),
+        ("evaluations", 5),
+        ("generation", 3),
+        ("checkpoint", 1),
+        ("checkpoint", 3),
+    ],
+)
+def test_sigkill_then_resume_equals_the_uninterrupted_run(
+    reference: Path, tmp_path: Path, mode: str, count: int
+) -> None:
+    script = tmp_path / "killer.py"
+    script.write_text(KILLER)
+    args = ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL]
+    proc = subprocess.run(
+        [sys.executable, str(script), mode, str(count), *args], capture_output=True, text=True
+    )
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    run_dir = tmp_path / "quickstart"
+    assert json.loads(run_cli("show", str(run_dir), "--json").stdout)["status"] == "interrupted"
+    result = run_cli("resume", str(run_dir))
+    assert result.exit_code == 0, result.stderr
+    assert rows(run_dir) == rows(reference)
+
+
+def test_ctrl_c_stops_cleanly_and_says_how_to_resume(reference: Path, tmp_path: Path) -> None:
+    args = ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "roachevo", *args],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    run_dir = tmp_path / "quickstart"
+    deadline = time.time() + 120
+    while time.time() < deadline:  # wait for the first finished generation
+        if (run_dir / "checkpoint.pt").exists():
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the run finished before the interrupt arrived")
+    assert proc.returncode == 130, stderr
+    assert f"roachevo resume {run_dir}" in stderr
+    assert "Traceback" not in stderr
+    assert json.loads((run_dir / "manifest.json").read_text())["status"] == "interrupted"
+    assert run_cli("resume", str(run_dir)).exit_code == 0
+    assert rows(run_dir) == rows(reference)
+
+
+def test_a_second_process_on_the_same_run_is_refused(reference: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "copy"
+    subprocess.run(["cp", "-r", str(reference), str(copy)], check=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time\nfrom roachevo.store import RunLock\n"
+            f"lock = RunLock({str(copy)!r}).acquire()\nprint('held', flush=True)\ntime.sleep(60)",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        result = run_cli("resume", str(copy), "--generations", "5")
+        assert result.exit_code == 2
+        assert f"process {holder.pid}" in result.stderr
+        assert json.loads(run_cli("show", str(copy), "--json").stdout)["generations_done"] == 4
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+@pytest.mark.parametrize(
+    "example", ["flat-straight", "flat-curved", "hilly-straight", "hilly-curved"]
+)
+def test_every_thesis_example_runs_with_every_optimiser(example: str, tmp_path: Path) -> None:
+    for kind in ("reinforce", "actor_critic", "hill_climb", "genetic", "cmaes", "random"):
+        extra = ", parents: 2" if kind == "genetic" else ""
+        result = run_cli(
+            "run",
+            str(ROOT / "examples" / f"{example}.yaml"),
+            "--runs-dir",
+            str(tmp_path),
+            "--name",
+            kind,
+            "--set",
+            f"optimiser={{kind: {kind}, population: 4, iterations: 1{extra}}}",
+            "--set",
+            "evolution.generations=2",
+            "--set",
+            "episode.steps=150",
+            "--set",
+            "evaluation.backend=serial",
+            "--json",
+        )
+        assert result.exit_code == 0, (kind, result.stderr)
+        summary = json.loads(result.stdout)
+        assert summary["generations_done"] == 2 and summary["evaluations"] == 8, kind
