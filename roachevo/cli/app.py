@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from roachevo import __version__
-from roachevo.cli import evaluate_command, run_commands, spec_commands
+from roachevo.cli import evaluate_command, report_command, run_commands, spec_commands
 from roachevo.cli.console import err
 
 app = typer.Typer(
@@ -43,6 +43,7 @@ app.command()(evaluate_command.evaluate)
 app.command()(run_commands.run)
 app.command()(run_commands.resume)
 app.command()(run_commands.show)
+app.command()(report_command.report)
 
 
 def main() -> None:

@@ -39,12 +39,18 @@ def evaluate(
     design: Annotated[
         str,
         typer.Option(
-            "--design", help="standard | initial | random | a design YAML file.", metavar="D"
+            "--design",
+            help="standard | initial | random | a design YAML file | a run directory (its best).",
+            metavar="D",
         ),
     ] = "standard",
     episodes: Annotated[
         int | None, typer.Option("--episodes", min=1, help="Episodes (default: the spec's).")
     ] = None,
+    compare_standard: Annotated[
+        bool,
+        typer.Option("--compare-standard", help="Also evaluate the standard leg, side by side."),
+    ] = False,
     plot: Annotated[
         Path | None,
         typer.Option("--plot", help="Also draw the path vs the robot's track (PNG/SVG/PDF)."),
@@ -55,9 +61,7 @@ def evaluate(
     """Simulate one design on a spec's scenario; print its metrics, objective and margins."""
     try:
         spec = load_spec(spec_path, overrides=set_ or []).spec
-        from roachevo.design.io import design_from_source
-
-        chosen = design_from_source(spec, design)
+        chosen = _design(spec, design)
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
     from roachevo.seeding import STANDALONE, derive_seed
@@ -68,40 +72,69 @@ def evaluate(
     seeds = [derive_seed(spec.seed, STANDALONE, i) for i in range(n)]
     scenario = Scenario.from_spec(spec)
     result = evaluate_design(scenario, chosen, seeds, keep_recordings=plot is not None)
+    columns = {design if len(design) < 24 else "design": result.as_dict()}
+    if compare_standard:
+        from roachevo.design.io import design_from_source
+
+        reference = evaluate_design(scenario, design_from_source(spec, "standard"), seeds)
+        columns["standard"] = reference.as_dict()
     if plot is not None:
         _plot(scenario, result, plot, f"{spec.name}: {design} design")
     if json_:
-        print_json(result.as_dict())
+        data = result.as_dict()
+        if compare_standard:
+            data["standard"] = columns["standard"]
+        print_json(data)
     else:
-        err.print(_table(result.as_dict(), f"{spec.name}: {design} design, {n} episode(s)"))
+        err.print(_table(columns, f"{spec.name}: {n} episode(s) each, same seeds"))
     if result.failure:
         err.print(f"evaluation failed: {result.failure}", markup=False)
         raise typer.Exit(1)
 
 
-def _table(data: dict[str, Any], title: str) -> Table:
+def _design(spec: Any, source: str) -> Any:
+    """A named design, a design file, or a run directory's best design."""
+    if Path(source).is_dir():
+        from roachevo.report.summary import design_from_run
+        from roachevo.store import StoreError
+
+        try:
+            return design_from_run(source)
+        except StoreError as exc:
+            raise fail([str(exc)]) from None
+    from roachevo.design.io import design_from_source
+
+    return design_from_source(spec, source)
+
+
+def _num(value: Any, digits: int = 5) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "failed"
+    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
+
+
+def _table(columns: dict[str, dict[str, Any]], title: str) -> Table:
     table = Table(title=title, show_header=True, header_style="bold")
     table.add_column("quantity")
-    table.add_column("value", justify="right")
+    for label in columns:
+        table.add_column(label, justify="right")
     table.add_column("unit")
     table.add_column("source")
     units = {"height": "m", "width": "m", "mass": "kg", "spring_constant": "N m/rad"}
-    for name, value in data["design"].items():
-        shown = f"{value:.4g}" if isinstance(value, float) else str(value)
-        table.add_row(f"design.{name}", shown, units.get(name, ""), "design")
-    c = data["constraints"]
-    table.add_row(
-        "leg volume ratio", f"{c['volume_ratio']:.4f}", "-", f"margin {c['volume_margin']:+.4f}"
-    )
-    table.add_row(
-        "leg mass ratio", f"{c['mass_ratio']:.4f}", "-", f"margin {c['mass_margin']:+.4f}"
-    )
-    table.add_row("feasible", str(data["feasible"]), "", "constraints")
-    for name, value in data["metrics"].items():
-        table.add_row(name, f"{value:.5g}", UNITS[name], SOURCES[name])
-    objective = data["objective"]
-    shown = "failed" if objective is None or not math.isfinite(objective) else f"{objective:.5g}"
-    table.add_row("objective", shown, "-", "weighted sum (spec objective)", style="bold")
+    data = list(columns.values())
+    for name in data[0]["design"]:
+        values = [_num(d["design"][name], 4) for d in data]
+        table.add_row(f"design.{name}", *values, units.get(name, ""), "design")
+    for key, label in (("volume", "leg volume ratio"), ("mass", "leg mass ratio")):
+        values = [f"{d['constraints'][key + '_ratio']:.4f}" for d in data]
+        margins = ", ".join(f"{d['constraints'][key + '_margin']:+.4f}" for d in data)
+        table.add_row(label, *values, "-", f"margin {margins}")
+    table.add_row("feasible", *[str(d["feasible"]) for d in data], "", "constraints")
+    for name in UNITS:
+        values = [_num(d["metrics"].get(name)) for d in data]
+        table.add_row(name, *values, UNITS[name], SOURCES[name])
+    values = [_num(d["objective"]) for d in data]
+    table.add_row("objective", *values, "-", "weighted sum (spec objective)", style="bold")
     return table
 
 

@@ -32,12 +32,25 @@ def run(
     seed: Annotated[
         int | None, typer.Option("--seed", help="Run seed (default: the spec's).")
     ] = None,
+    seeds: Annotated[
+        str | None,
+        typer.Option(
+            "--seeds",
+            help="Several seeds, e.g. 0-4 or 0,3,7: sibling runs NAME-s0, NAME-s3, ...",
+            metavar="LIST",
+        ),
+    ] = None,
     json_: JsonOption = False,
 ) -> None:
     """Run an experiment: generations of the optimiser, stored in RUNS_DIR/NAME."""
     overrides = list(set_ or [])
     if name is not None:
         overrides.append(f"name={name}")
+    if seeds is not None:
+        if seed is not None:
+            raise fail(["--seed and --seeds: give one of them"])
+        _run_study(spec_path, overrides, seeds, runs_dir, workers, json_)
+        return
     if seed is not None:
         overrides.append(f"seed={seed}")
     try:
@@ -53,6 +66,69 @@ def run(
         json_,
     )
     _report(outcome, json_)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``0-4`` -> [0, 1, 2, 3, 4]; ``0,3,7`` and ``1-3,9`` too; raises ValueError."""
+    out: list[int] = []
+    for part in text.replace(" ", "").split(","):
+        lo, dash, hi = part.partition("-")
+        if not lo.isdigit() or (dash and not hi.isdigit()):
+            raise ValueError(f"--seeds {text!r}: expected a list like 0-4 or 0,3,7")
+        first, last = int(lo), int(hi) if dash else int(lo)
+        if last < first:
+            raise ValueError(f"--seeds {text!r}: {part} is an empty range")
+        out.extend(range(first, last + 1))
+    if len(set(out)) != len(out):
+        raise ValueError(f"--seeds {text!r}: a seed is repeated")
+    if len(out) > 1000:
+        raise ValueError(f"--seeds {text!r}: at most 1000 seeds")
+    return out
+
+
+def _run_study(
+    spec_path: Path,
+    overrides: list[str],
+    seeds_text: str,
+    runs_dir: Path | None,
+    workers: int | None,
+    json_: bool,
+) -> None:
+    try:
+        seeds = parse_seeds(seeds_text)
+        base = load_spec(spec_path, overrides=overrides).spec.name
+        studies = [
+            load_spec(spec_path, overrides=[*overrides, f"seed={k}", f"name={base}-s{k}"])
+            for k in seeds
+        ]
+    except ValueError as exc:
+        raise fail([str(exc)]) from None
+    except SpecError as exc:
+        raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
+    from roachevo.cli.progress import ProgressDisplay
+    from roachevo.cli.runner import start_study
+    from roachevo.report.summary import run_summary
+
+    target = runs_dir or Path(studies[0].spec.output.runs_dir)
+    outcomes = _guarded(
+        lambda _: start_study(
+            studies, target, workers, lambda n: ProgressDisplay(n, not json_), sys.argv
+        ),
+        base,
+        json_,
+    )
+    summaries = [run_summary(o.run) for o in outcomes]
+    if json_:
+        print_json(summaries)
+    for outcome, summary in zip(outcomes, summaries, strict=True):
+        best = (summary["best"] or {}).get("objective")
+        shown = "failed" if best is None else f"{best:.4g}"
+        err.print(f"{outcome.run.path}: {outcome.message}, best objective {shown}", markup=False)
+    if outcomes[-1].status == "interrupted":
+        err.print(outcomes[-1].message, markup=False)
+        err.print("rerun the same command to continue the remaining seeds", markup=False)
+        raise typer.Exit(130)
+    err.print(f"compare them with: roachevo compare '{target}/{base}-s*'", markup=False)
 
 
 def resume(

@@ -10,16 +10,18 @@ database equals an uninterrupted run's, row for row.
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from roachevo.backends.base import Backend
 from roachevo.backends.registry import make_backend
 from roachevo.evolve.events import EvaluationsDone, Event, GenerationFinished
 from roachevo.evolve.loop import Evolution
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
-from roachevo.store import Database, EvaluationRow, GenerationRow, RunDir, StoreError
+from roachevo.store import Database, EvaluationRow, GenerationRow, RunDir, StoreError, is_run_dir
 
 
 def _row(g: int, i: int, c: int, role: str, genome: Any, result: Evaluation) -> EvaluationRow:
@@ -106,10 +108,46 @@ def start_run(
     loaded: LoadedSpec, runs_dir: Path, workers: int | None, display: Any, command: list[str]
 ) -> Outcome:
     """Create the run directory and run the spec from generation 0."""
+    with make_backend(loaded.spec, workers) as backend:
+        return _start(loaded, runs_dir, backend, display, command)
+
+
+def _start(
+    loaded: LoadedSpec, runs_dir: Path, backend: Backend, display: Any, command: list[str]
+) -> Outcome:
     spec = loaded.spec
     run = RunDir.create(runs_dir, spec.name, loaded, spec.evolution.generations, command)
     with run.lock():
-        return _drive(run, loaded, None, spec.evolution.generations, workers, display)
+        return _drive(run, loaded, None, spec.evolution.generations, backend, display)
+
+
+def start_study(
+    studies: list[LoadedSpec],
+    runs_dir: Path,
+    workers: int | None,
+    displays: Callable[[str], Any],
+    command: list[str],
+) -> list[Outcome]:
+    """Run the same spec from several seeds into sibling run directories, one worker pool.
+
+    A seed whose run is already finished is skipped; an unfinished one is resumed. The specs
+    differ only in ``seed`` and ``name``, so the workers' scenario is the same for all.
+    """
+    outcomes: list[Outcome] = []
+    with make_backend(studies[0].spec, workers) as backend:
+        for loaded in studies:
+            path = runs_dir / loaded.spec.name
+            display = displays(loaded.spec.name)
+            if not is_run_dir(path):
+                outcome = _start(loaded, runs_dir, backend, display, command)
+            elif RunDir.open(path).manifest().get("status") == "finished":
+                outcome = Outcome(RunDir.open(path), "finished", "already finished")
+            else:
+                outcome = _resume(RunDir.open(path), None, backend, display)
+            outcomes.append(outcome)
+            if outcome.status != "finished":
+                break
+    return outcomes
 
 
 def resume_run(
@@ -117,6 +155,12 @@ def resume_run(
 ) -> Outcome:
     """Continue a run from its last checkpoint (``generations`` extends a finished run)."""
     run = RunDir.open(run_dir)
+    spec = run.loaded_spec().spec
+    with make_backend(spec, workers) as backend:
+        return _resume(run, generations, backend, display)
+
+
+def _resume(run: RunDir, generations: int | None, backend: Backend, display: Any) -> Outcome:
     with run.lock():
         loaded = run.loaded_spec()
         checkpoint = run.load_checkpoint()
@@ -130,7 +174,7 @@ def resume_run(
             )
         if checkpoint and checkpoint[2]:
             print(f"warning: {checkpoint[2]}", file=sys.stderr)
-        return _drive(run, loaded, checkpoint, total, workers, display)
+        return _drive(run, loaded, checkpoint, total, backend, display)
 
 
 def _drive(
@@ -138,11 +182,11 @@ def _drive(
     loaded: LoadedSpec,
     checkpoint: tuple[int, Any, str | None] | None,
     total: int,
-    workers: int | None,
+    backend: Backend,
     display: Any,
 ) -> Outcome:
     spec = loaded.spec
-    with run.database() as db, make_backend(spec, workers) as backend:
+    with run.database() as db:
         done = checkpoint[0] if checkpoint else 0
         db.delete_after(done - 1)
         evolution = Evolution(spec, backend)

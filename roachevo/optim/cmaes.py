@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import cma
 import numpy as np
 
 from roachevo.design.genome import Genome, reflect
@@ -78,6 +77,8 @@ class Cmaes(Optimiser):
             "verb_log": 0,
             "verb_disp": 0,
         }
+        import cma  # imported here: it costs ~1.5 s (scipy.stats) and only CMA-ES needs it
+
         self.es = cma.CMAEvolutionStrategy(self.x0, self.options.sigma0, opts)
 
     def _start(self, candidate: Genome) -> None:

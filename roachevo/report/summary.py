@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
-from roachevo.store import Database, EvaluationRow, RunDir
+from roachevo.design.record import Design
+from roachevo.store import Database, EvaluationRow, RunDir, StoreError
 
 
 def _result(row: EvaluationRow | None) -> dict[str, Any] | None:
@@ -50,3 +52,17 @@ def run_summary(run: RunDir) -> dict[str, Any]:
             "initial": _result(initial[0] if initial else None),
             "standard": _result(standard[-1] if standard else None),
         }
+
+
+def design_from_run(path: str | Path, which: str = "best") -> Design:
+    """A run's best design (lowest finite objective), or its ``initial`` / ``standard`` one."""
+    run = RunDir.open(path)
+    with run.database(readonly=True) as db:
+        if which == "best":
+            row = best_row(db)
+        else:
+            rows = db.evaluations(role=which)
+            row = rows[0] if rows else None
+    if row is None:
+        raise StoreError(f"{run.path}: no finished evaluation of the {which} design yet")
+    return Design.from_dict(row.design)

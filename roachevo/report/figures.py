@@ -1,0 +1,190 @@
+"""The report's chapter-5 figures for one run: records from the store first, rendering second.
+
+Each ``*_records`` function turns store rows into plain arrays (what the tests check); each
+``plot_*`` function draws records into a file (matplotlib Agg, never ``plt.show()``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from roachevo.store import EvaluationRow, GenerationRow
+
+GENES = (
+    ("height", "tip height [m]"),
+    ("width", "tip width [m]"),
+    ("mass", "tip mass [kg]"),
+    ("spring_constant", "spring constant [N m/rad]"),
+    ("joints", "joints per leg"),
+    ("primitive", "primitive"),
+)
+PRIMITIVE_CODES = {"cube": 0, "cylinder": 1, "sphere": 2}
+
+
+def _finite(values: list[float]) -> np.ndarray:
+    return np.array([v if math.isfinite(v) else np.nan for v in values], dtype=float)
+
+
+@dataclass(frozen=True)
+class CurveRecords:
+    """Objective per generation: the generation's best, the best so far, the standard leg."""
+
+    generation: np.ndarray
+    best: np.ndarray
+    best_so_far: np.ndarray
+    standard: np.ndarray
+
+
+def curve_records(generations: list[GenerationRow]) -> CurveRecords:
+    """Learning-curve arrays (NaN where a generation had no successful evaluation)."""
+    return CurveRecords(
+        np.array([g.generation for g in generations]),
+        _finite([g.best_objective for g in generations]),
+        _finite([g.best_so_far for g in generations]),
+        _finite([g.standard_objective for g in generations]),
+    )
+
+
+@dataclass(frozen=True)
+class CandidateRecords:
+    """Per-candidate metrics of one generation (report Fig. 5.4)."""
+
+    generation: int
+    labels: list[str]  # "i0c3": iteration 0, candidate 3
+    deviation: np.ndarray  # [m], NaN = failed
+    cost_of_transport: np.ndarray  # [-], NaN = failed
+
+
+def candidate_records(rows: list[EvaluationRow], generation: int) -> CandidateRecords:
+    """Deviation (Eq. 3.1) and cost of transport (Eq. 3.2) of each candidate of a generation."""
+    chosen = [r for r in rows if r.generation == generation and r.role == "search"]
+    nan = float("nan")
+    return CandidateRecords(
+        generation,
+        [f"i{r.iteration}c{r.candidate}" for r in chosen],
+        np.array([r.metrics.get("deviation", nan) for r in chosen], dtype=float),
+        np.array([r.metrics.get("cost_of_transport", nan) for r in chosen], dtype=float),
+    )
+
+
+@dataclass(frozen=True)
+class TradeoffRecords:
+    """Deviation vs cost of transport over every successful evaluation, with a linear fit."""
+
+    deviation: np.ndarray
+    cost_of_transport: np.ndarray
+    slope: float  # [m] of deviation per unit of CoT
+    intercept: float  # [m]
+    pearson_r: float
+
+
+def tradeoff_records(rows: list[EvaluationRow]) -> TradeoffRecords:
+    """The report's near-linear relation between Eq. 3.1 and Eq. 3.2, with least squares."""
+    ok = [r for r in rows if r.role == "search" and math.isfinite(r.objective)]
+    dev = np.array([r.metrics["deviation"] for r in ok], dtype=float)
+    cot = np.array([r.metrics["cost_of_transport"] for r in ok], dtype=float)
+    if len(ok) < 2 or np.ptp(cot) == 0 or np.ptp(dev) == 0:
+        return TradeoffRecords(dev, cot, math.nan, math.nan, math.nan)
+    slope, intercept = np.polyfit(cot, dev, 1)
+    r = float(np.corrcoef(cot, dev)[0, 1])
+    return TradeoffRecords(dev, cot, float(slope), float(intercept), r)
+
+
+def gene_records(generations: list[GenerationRow]) -> dict[str, np.ndarray]:
+    """Each gene of the generation's best design, per generation (primitive as a code)."""
+    out: dict[str, np.ndarray] = {"generation": np.array([g.generation for g in generations])}
+    for gene, _ in GENES:
+        values = [g.best_design.get(gene) for g in generations]
+        if gene == "primitive":
+            out[gene] = np.array([PRIMITIVE_CODES.get(str(v), -1) for v in values], dtype=float)
+        else:
+            out[gene] = np.array([np.nan if v is None else v for v in values], dtype=float)
+    return out
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Any, out: Path) -> Path:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out)
+    _pyplot().close(fig)
+    return out
+
+
+def plot_curve(records: CurveRecords, out: Path, title: str) -> Path:
+    """Objective vs generation: best of each generation, best so far, standard leg."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
+    ax.plot(records.generation, records.best, "o", ms=3, alpha=0.6, label="best of generation")
+    ax.plot(records.generation, records.best_so_far, "-", lw=2, label="best so far")
+    ax.plot(records.generation, records.standard, "k--", lw=1.5, label="standard leg")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("objective (lower is better)")
+    ax.set_title(title)
+    ax.legend()
+    return _save(fig, out)
+
+
+def plot_candidates(records: CandidateRecords, out: Path, title: str) -> Path:
+    """Two bar panels (Fig. 5.4): Eq. 3.1 and Eq. 3.2 of each candidate; failures marked x."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), dpi=120)
+    x = np.arange(len(records.labels))
+    panels = [
+        (records.deviation, "deviation, Eq. 3.1 [m]"),
+        (records.cost_of_transport, "cost of transport, Eq. 3.2 [-]"),
+    ]
+    for ax, (values, label) in zip(axes, panels, strict=True):
+        ax.bar(x, np.nan_to_num(values, nan=0.0), color="tab:blue")
+        failed = np.isnan(values)
+        ax.plot(x[failed], np.zeros(failed.sum()), "rx", label="failed")
+        ax.set_xlabel("candidate")
+        ax.set_ylabel(label)
+    axes[0].set_title(f"{title}: generation {records.generation}")
+    return _save(fig, out)
+
+
+def plot_tradeoff(records: TradeoffRecords, out: Path, title: str) -> Path:
+    """Scatter of deviation vs cost of transport with the least-squares line."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=120)
+    ax.scatter(records.cost_of_transport, records.deviation, s=8, alpha=0.5)
+    if math.isfinite(records.slope):
+        xs = np.linspace(records.cost_of_transport.min(), records.cost_of_transport.max(), 2)
+        fit = f"fit: {records.slope:.3g} m per unit CoT, r = {records.pearson_r:.2f}"
+        ax.plot(xs, records.slope * xs + records.intercept, "r-", label=fit)
+        ax.legend()
+    ax.set_xlabel("cost of transport, Eq. 3.2 [-]")
+    ax.set_ylabel("deviation, Eq. 3.1 [m]")
+    ax.set_title(title)
+    return _save(fig, out)
+
+
+def plot_genes(records: dict[str, np.ndarray], out: Path, title: str) -> Path:
+    """Six panels: each gene of the generation's best design across generations."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 3, figsize=(10, 5.5), dpi=120, sharex=True)
+    for ax, (gene, label) in zip(axes.ravel(), GENES, strict=True):
+        ax.plot(records["generation"], records[gene], "o-", ms=3)
+        ax.set_ylabel(label)
+        if gene == "primitive":
+            ax.set_yticks(list(PRIMITIVE_CODES.values()), list(PRIMITIVE_CODES))
+        if gene == "joints":
+            ax.set_yticks(range(4))
+    for ax in axes[-1]:
+        ax.set_xlabel("generation")
+    fig.suptitle(title)
+    return _save(fig, out)
