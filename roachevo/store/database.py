@@ -13,6 +13,10 @@ is ``0x52455631`` ("REV1") and ``meta(key, value)`` holds ``schema_version``. Ta
                 best_objective REAL NULL, best_so_far REAL NULL, standard_objective REAL NULL,
                 evaluations INT, failures INT, wall_time REAL, metrics TEXT)
 
+Every row carries ``checksum``: the SHA-256 (hex, first 32 digits) of the JSON list of its
+stored values in column order; reading a row whose values no longer match (a hand edit, a
+corrupted page that SQLite did not notice) raises :class:`StoreError` naming the file and row.
+
 An objective column is NULL when the Python value is not finite (inf, NaN) or ``None``; NULL
 reads back as ``math.inf``. JSON is written with sorted keys; non-finite metrics are written as the
 ``Infinity``/``NaN`` tokens Python's json reads back. Every sqlite3 error becomes a
@@ -21,6 +25,7 @@ reads back as ``math.inf``. JSON is written with sorted keys; non-finite metrics
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import sqlite3
@@ -40,13 +45,13 @@ CREATE TABLE evaluations (
     id INTEGER PRIMARY KEY, generation INT NOT NULL, iteration INT NOT NULL,
     candidate INT NOT NULL, role TEXT NOT NULL, design TEXT NOT NULL, genome TEXT,
     objective REAL, feasible INT NOT NULL, failure TEXT, metrics TEXT NOT NULL,
-    seeds TEXT NOT NULL, wall_time REAL NOT NULL,
+    seeds TEXT NOT NULL, wall_time REAL NOT NULL, checksum TEXT NOT NULL,
     UNIQUE (generation, iteration, candidate, role));
 CREATE TABLE generations (
     generation INTEGER PRIMARY KEY, candidate_design TEXT NOT NULL, best_design TEXT NOT NULL,
     best_objective REAL, best_so_far REAL, standard_objective REAL,
     evaluations INT NOT NULL, failures INT NOT NULL, wall_time REAL NOT NULL,
-    metrics TEXT NOT NULL);
+    metrics TEXT NOT NULL, checksum TEXT NOT NULL);
 """
 _Row = TypeVar("_Row", "EvaluationRow", "GenerationRow")
 _EVAL_ORDER = "generation, iteration, role, candidate"
@@ -139,13 +144,29 @@ def _decode(column: str, value: Any) -> Any:
     return value
 
 
+def _digest(values: Iterable[Any]) -> str:
+    text = json.dumps(list(values), sort_keys=True, allow_nan=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
+
+
 def _params(row: EvaluationRow | GenerationRow, columns: list[str]) -> list[Any]:
-    return [_encode(c, getattr(row, c)) for c in columns]
+    values = [_encode(c, getattr(row, c)) for c in columns]
+    return [*values, _digest(values)]
 
 
-def _from_sql(cls: type[_Row], r: sqlite3.Row) -> _Row:
-    names = r.keys()
-    return cls(**{c: _decode(c, r[c]) for c in names})
+def _from_sql(cls: type[_Row], r: sqlite3.Row, columns: list[str], path: Path) -> _Row:
+    is_eval = cls is EvaluationRow
+    if _digest(r[c] for c in columns) != r["checksum"]:
+        key = f"id {r['id']}" if is_eval else f"generation {r['generation']}"
+        table = "evaluations" if is_eval else "generations"
+        raise StoreError(
+            f"{path}: {table} row {key} does not match its checksum (edited by hand or "
+            "corrupted); restore the run from a backup or start it again"
+        )
+    fields_ = {c: _decode(c, r[c]) for c in columns}
+    if is_eval:
+        fields_["id"] = r["id"]
+    return cls(**fields_)
 
 
 _EVAL_COLUMNS = [f.name for f in fields(EvaluationRow) if f.name != "id"]
@@ -153,7 +174,8 @@ _GEN_COLUMNS = [f.name for f in fields(GenerationRow)]
 
 
 def _insert(table: str, columns: list[str]) -> str:
-    return f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})"
+    names = [*columns, "checksum"]
+    return f"INSERT INTO {table} ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})"
 
 
 class Database:
@@ -290,7 +312,8 @@ class Database:
         """Evaluation rows, filtered, ordered by generation, iteration, role, candidate."""
         where, params = _filters(generation, role)
         sql = f"SELECT * FROM evaluations{where} ORDER BY {_EVAL_ORDER}"
-        return [_from_sql(EvaluationRow, r) for r in self._select(sql, params)]
+        rows = self._select(sql, params)
+        return [_from_sql(EvaluationRow, r, _EVAL_COLUMNS, self.path) for r in rows]
 
     def count_evaluations(self, generation: int | None = None, role: str | None = None) -> int:
         """How many evaluation rows match."""
@@ -299,10 +322,8 @@ class Database:
 
     def generations(self) -> list[GenerationRow]:
         """Every generation row, in order."""
-        return [
-            _from_sql(GenerationRow, r)
-            for r in self._select("SELECT * FROM generations ORDER BY 1")
-        ]
+        rows = self._select("SELECT * FROM generations ORDER BY 1")
+        return [_from_sql(GenerationRow, r, _GEN_COLUMNS, self.path) for r in rows]
 
     def last_generation(self) -> int | None:
         """The highest generation with a summary row, or ``None``."""
