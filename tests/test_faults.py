@@ -1,0 +1,245 @@
+"""Faults: random kills, dead workers, a full disk, damaged files: never lost work, never a
+silently wrong result."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from roachevo.cli.app import app
+from roachevo.store import RunDir
+
+from .conftest import ROOT
+from .crashtest import SMALL, crash_test
+
+pytestmark = pytest.mark.slow
+runner = CliRunner()
+QUICK = str(ROOT / "examples" / "quickstart.yaml")
+
+
+def rows(run_dir: Path) -> list[tuple]:
+    with RunDir.open(run_dir).database(readonly=True) as db:
+        return db.dump_rows()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    runs = tmp_path_factory.mktemp("ref")
+    result = runner.invoke(app, ["run", QUICK, "--runs-dir", str(runs), *SMALL])
+    assert result.exit_code == 0, result.output
+    return runs / "quickstart"
+
+
+def test_twenty_random_kills_then_resumes_equal_the_uninterrupted_run(tmp_path: Path) -> None:
+    landed, resumes = crash_test(kills=20, seed=1, workdir=tmp_path)
+    assert landed >= 10 and resumes >= 10
+
+
+def test_a_worker_killed_mid_evaluation_is_retried_with_the_same_result() -> None:
+    from roachevo.backends.process import ProcessBackend
+    from roachevo.backends.serial import SerialBackend
+    from roachevo.design.io import design_from_source
+    from roachevo.spec.loader import load_spec
+
+    spec = load_spec(QUICK, overrides=["episode.steps=600"]).spec
+    designs = [design_from_source(spec, "standard")] * 6
+    seeds = [[i] for i in range(6)]
+    expected = [e.metrics for e in SerialBackend(spec).evaluate(designs, seeds)]
+    with ProcessBackend(spec, 2) as backend:
+        backend.evaluate(designs[:2], seeds[:2])  # start the pool
+        victim = next(iter(backend._pool._processes))  # type: ignore[union-attr]
+        killer = threading.Timer(0.05, os.kill, (victim, signal.SIGKILL))
+        killer.start()
+        got = [e.metrics for e in backend.evaluate(designs, seeds)]
+        killer.join()
+        assert victim not in backend._pool._processes  # type: ignore[union-attr]
+    assert got == expected
+
+
+INJECT = textwrap.dedent(
+    """
+    import errno, os, sys
+    import roachevo.store.checkpoint as ck
+    import roachevo.store.database as db
+    where, count = sys.argv[1], int(sys.argv[2])
+    calls = {"n": 0}
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    if where == "checkpoint":
+        real = ck.write_fsync
+        def write(path, data):
+            calls["n"] += 1
+            if calls["n"] >= count:
+                full()
+            return real(path, data)
+        ck.write_fsync = write
+    else:
+        real_add = db.Database.add_evaluations
+        def add(self, rows):
+            calls["n"] += 1
+            if calls["n"] >= count:
+                self._conn.execute("PRAGMA max_page_count = 1")  # the disk is full now
+            return real_add(self, rows)
+        db.Database.add_evaluations = add
+    from roachevo.cli.app import main
+    sys.argv = ["roachevo", *sys.argv[3:]]
+    main()
+    """
+)
+
+
+@pytest.mark.parametrize(("where", "count"), [("checkpoint", 3), ("database", 6)])
+def test_disk_full_is_a_clear_error_and_resume_works_after(
+    reference: Path, tmp_path: Path, where: str, count: int
+) -> None:
+    script = tmp_path / "inject.py"
+    script.write_text(INJECT)
+    args = ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL]
+    proc = subprocess.run(
+        [sys.executable, str(script), where, str(count), *args], capture_output=True, text=True
+    )
+    assert proc.returncode in (1, 2), proc.stderr
+    assert "disk full" in proc.stderr.lower() and "Traceback" not in proc.stderr
+    run_dir = tmp_path / "quickstart"
+    if where == "checkpoint":
+        loaded = RunDir.open(run_dir).load_checkpoint()
+        assert loaded is not None and loaded[0] >= 1  # the previous checkpoint still loads
+    result = runner.invoke(app, ["resume", str(run_dir)])
+    assert result.exit_code == 0, result.output
+    assert rows(run_dir) == rows(reference)
+
+
+def _copy(reference: Path, tmp_path: Path) -> Path:
+    target = tmp_path / "copy"
+    subprocess.run(["cp", "-r", str(reference), str(target)], check=True)
+    return target
+
+
+def test_a_corrupted_checkpoint_falls_back_or_is_named(reference: Path, tmp_path: Path) -> None:
+    run_dir = _copy(reference, tmp_path)
+    ckpt = run_dir / "checkpoint.pt"
+    data = bytearray(ckpt.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    ckpt.write_bytes(bytes(data))
+    result = runner.invoke(app, ["resume", str(run_dir), "--generations", "7"])
+    assert result.exit_code == 0, result.output
+    assert "checkpoint.pt" in result.output and "warning" in result.output
+    for name in ("checkpoint.pt", "checkpoint.prev.pt"):
+        (run_dir / name).write_bytes(b"garbage")
+    result = runner.invoke(app, ["resume", str(run_dir), "--generations", "8"])
+    assert result.exit_code == 2
+    assert "checkpoint.pt" in result.stderr and "Traceback" not in result.output
+
+
+def test_a_truncated_database_is_named(reference: Path, tmp_path: Path) -> None:
+    run_dir = _copy(reference, tmp_path)
+    for extra in ("run.sqlite-wal", "run.sqlite-shm"):
+        (run_dir / extra).unlink(missing_ok=True)
+    db = run_dir / "run.sqlite"
+    db.write_bytes(db.read_bytes()[:3000])
+    for command in (["show", str(run_dir)], ["resume", str(run_dir)], ["report", str(run_dir)]):
+        result = runner.invoke(app, command)
+        assert result.exit_code == 2, (command, result.output)
+        assert "run.sqlite" in result.stderr and "Traceback" not in result.output
+
+
+def test_a_hand_edited_database_row_is_detected(reference: Path, tmp_path: Path) -> None:
+    import sqlite3
+
+    run_dir = _copy(reference, tmp_path)
+    with sqlite3.connect(run_dir / "run.sqlite") as conn:
+        conn.execute("UPDATE evaluations SET objective = 0.0001 WHERE id = 5")
+    result = runner.invoke(app, ["show", str(run_dir)])
+    assert result.exit_code == 2
+    assert "run.sqlite: evaluations row id 5 does not match its checksum" in result.stderr
+
+
+def test_unstable_designs_fail_with_a_reason_and_the_run_goes_on(tmp_path: Path) -> None:
+    # heavy, long tips on soft springs flip the robot: the run must record that and go on
+    args = [
+        "run",
+        QUICK,
+        "--runs-dir",
+        str(tmp_path),
+        *SMALL,
+        "--set",
+        "design_space.tip_height={min: 0.035, max: 0.05}",
+        "--set",
+        "design_space.tip_mass={min: 0.02, max: 0.04}",
+        "--set",
+        "constraints.infeasible=penalty",
+    ]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    with RunDir.open(tmp_path / "quickstart").database(readonly=True) as db:
+        failed = [r for r in db.evaluations(role="search") if r.failure]
+        assert len(db.generations()) == 6
+    assert failed and all(r.objective == float("inf") for r in failed)
+    assert {r.failure for r in failed} & {"body flipped", "body flung away"} or any(
+        "did not move" in r.failure for r in failed
+    )
+
+
+def test_two_runs_into_one_runs_directory_at_once(tmp_path: Path) -> None:
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "roachevo",
+                "run",
+                QUICK,
+                "--runs-dir",
+                str(tmp_path),
+                "--name",
+                name,
+                *SMALL,
+                "--json",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for name in ("left", "right")
+    ]
+    # meanwhile show and compare-style readers poll the runs being written
+    deadline = time.time() + 180
+    seen = 0
+    while any(p.poll() is None for p in procs) and time.time() < deadline:
+        for name in ("left", "right"):
+            if (tmp_path / name / "manifest.json").exists():
+                result = runner.invoke(app, ["show", str(tmp_path / name), "--json"])
+                assert result.exit_code == 0, result.output
+                seen += 1
+        time.sleep(0.2)
+    outs = [p.communicate(timeout=180) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], [o[1][-500:] for o in outs]
+    assert seen > 0
+    left, right = (json.loads(o[0]) for o in outs)
+    assert left["status"] == right["status"] == "finished"
+    assert rows(tmp_path / "left") == rows(tmp_path / "right")  # same spec, same seed
+
+
+def test_disk_errors_other_than_full_are_named(tmp_path: Path, monkeypatch) -> None:
+    import roachevo.store.manifest as manifest
+
+    def broken(*args, **kwargs):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(manifest, "write_fsync", broken)
+    result = runner.invoke(app, ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL])
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    assert "Input/output error" in result.stderr or "I/O" in result.stderr
