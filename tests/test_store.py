@@ -314,6 +314,10 @@ def test_foreign_or_broken_databases_are_refused(tmp_path: Path) -> None:
         conn.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     with pytest.raises(StoreError, match=r"schema_version 99 .* newer roachevo"):
         Database.open(newer)
+    with sqlite3.connect(newer) as conn:
+        conn.execute("UPDATE meta SET value = '1' WHERE key = 'schema_version'")
+    with pytest.raises(StoreError, match=r"schema_version 1 .* older"):
+        open_readonly(newer)
 
 
 def test_corrupted_database_is_refused(tmp_path: Path) -> None:

@@ -7,7 +7,13 @@ from typing import Annotated
 import typer
 
 from roachevo import __version__
-from roachevo.cli import evaluate_command, report_command, run_commands, spec_commands
+from roachevo.cli import (
+    compare_command,
+    evaluate_command,
+    report_command,
+    run_commands,
+    spec_commands,
+)
 from roachevo.cli.console import err
 
 app = typer.Typer(
@@ -44,6 +50,7 @@ app.command()(run_commands.run)
 app.command()(run_commands.resume)
 app.command()(run_commands.show)
 app.command()(report_command.report)
+app.command()(compare_command.compare)
 
 
 def main() -> None:

@@ -37,7 +37,7 @@ from typing import Any, TypeVar
 
 from roachevo.store.manifest import StoreError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: per-row checksums
 APPLICATION_ID = 0x52455631
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -252,6 +252,11 @@ class Database:
             raise StoreError(
                 f"{self.path}: schema_version {version} was written by a newer roachevo "
                 f"(this one reads {SCHEMA_VERSION}); upgrade roachevo"
+            )
+        if version < SCHEMA_VERSION:
+            raise StoreError(
+                f"{self.path}: schema_version {version} was written by an older development "
+                f"version of roachevo (without row checksums); rerun the experiment"
             )
 
     @contextmanager

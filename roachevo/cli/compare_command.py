@@ -1,0 +1,176 @@
+"""``roachevo compare``: runs or groups of seeds side by side, with statistics and curves."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from roachevo.cli.console import err, fail, print_json
+from roachevo.cli.spec_commands import JsonOption
+
+if TYPE_CHECKING:
+    from rich.table import Table
+
+    from roachevo.report.compare import Comparison
+
+FIGURE = "learning_curves.png"
+DATA = "comparison.json"
+
+
+def compare(
+    runs: Annotated[
+        list[str],
+        typer.Argument(
+            metavar="RUN_A RUN_B [RUN ...]",
+            help="Run directories, directories of runs (one group of seeds each), or globs "
+            "such as 'runs/reinforce-*' (quoted; expanded by roachevo).",
+            show_default=False,
+        ),
+    ],
+    out: Annotated[
+        Path,
+        typer.Option("--out", help=f"Directory for {FIGURE} and {DATA} (created if needed)."),
+    ] = Path("comparison"),
+    json_: JsonOption = False,
+) -> None:
+    """Compare runs or groups of seeds: final results, Table 5.3 ranges, tests, curves."""
+    from roachevo.report.compare import CompareError, build_comparison
+    from roachevo.store import StoreError
+
+    try:
+        comparison = build_comparison(runs)
+    except (CompareError, StoreError) as exc:
+        raise fail([str(exc)]) from None
+    data = write_outputs(comparison, out)
+    if json_:
+        print_json(data)
+    else:
+        print_comparison(data)
+
+
+def write_outputs(comparison: Comparison, out: Path) -> dict[str, Any]:
+    """Write the figure and ``comparison.json`` to ``out``; return the JSON written."""
+    from roachevo.report.curves import render_learning_curves
+
+    data = comparison.as_dict()
+    data["files"] = {"figure": str(out / FIGURE), "json": str(out / DATA)}
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        render_learning_curves(comparison.curves, out / FIGURE)
+        text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+        (out / DATA).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise fail([f"{out}: cannot write the comparison ({exc.strerror or exc})"]) from None
+    return data
+
+
+def _cell(spread: dict[str, Any] | None, seeds: int, digits: int = 4) -> str:
+    """One value for a single run, ``median [q1, q3]`` for a group."""
+    if not spread or spread.get("n", 0) == 0:
+        return "-"
+
+    def num(v: float | None) -> str:
+        return "failed" if v is None else f"{v:.{digits}g}"
+
+    if seeds == 1 or spread["n"] == 1 or spread["min"] == spread["max"]:
+        return num(spread["median"])
+    return f"{num(spread['median'])} [{num(spread['q1'])}, {num(spread['q3'])}]"
+
+
+def _status(summary: dict[str, Any]) -> str:
+    counts: dict[str, int] = {}
+    for run in summary["runs"]:
+        counts[run["status"]] = counts.get(run["status"], 0) + 1
+    if len(counts) == 1 and summary["seeds"] == 1:
+        return next(iter(counts))
+    return ", ".join(f"{n} {status}" for status, n in counts.items())
+
+
+def results_table(summaries: list[dict[str, Any]]) -> Table:
+    """Groups as columns: final objective, metrics of the best design, budget (median [IQR])."""
+    from rich.table import Table
+
+    from roachevo.report.tables import METRIC_ROWS
+
+    table = Table(title="Final results (groups: median [Q1, Q3] over seeds)", header_style="bold")
+    table.add_column("")
+    table.add_column("unit")
+    for s in summaries:
+        table.add_column(s["label"], justify="right")
+
+    def row(name: str, unit: str, cell: Any) -> None:
+        table.add_row(name, unit, *(cell(s) for s in summaries))
+
+    row("Runs (seeds)", "", lambda s: str(s["seeds"]))
+    row("Optimiser", "", lambda s: ", ".join(s["optimisers"]))
+    row("Status", "", _status)
+    row("Generations", "", lambda s: _cell(s["generations"], s["seeds"]))
+    row("Final objective (best so far)", "-", lambda s: _cell(s["final_objective"], s["seeds"]))
+    for key, name, unit in METRIC_ROWS[1:]:
+        row(name, unit, lambda s, k=key: _cell(s["metrics"].get(k), s["seeds"]))
+    row("Standard leg objective", "-", lambda s: _cell(s["standard_objective"], s["seeds"]))
+    row("Evaluations", "", lambda s: _cell(s["evaluations"], s["seeds"], 6))
+    row("Wall time", "s", lambda s: _cell(s["wall_time"], s["seeds"], 3))
+    return table
+
+
+def _range(entry: dict[str, Any]) -> str:
+    low, high = entry["min"], entry["max"]
+    if low is None:
+        return "-"
+    if low == high:
+        return f"{low:.4g}"
+    return f"{low:.4g} - {high:.4g}"
+
+
+def ranges_table(summaries: list[dict[str, Any]]) -> Table:
+    """Report Table 5.3: min-max of the final parameters over seeds, primitive counts."""
+    from rich.table import Table
+
+    from roachevo.report.compare import PARAMETERS
+
+    table = Table(
+        title="Final parameters over seeds (cf. report Table 5.3; primitives: runs that chose it)",
+        header_style="bold",
+    )
+    table.add_column("parameter")
+    table.add_column("unit")
+    for s in summaries:
+        table.add_column(f"{s['label']} ({s['parameters']['designs']})", justify="right")
+    for key, name, unit in PARAMETERS[:-1]:
+        table.add_row(name, unit, *(_range(s["parameters"][key]) for s in summaries))
+    primitives = sorted({p for s in summaries for p in s["parameters"]["primitives"]})
+    for primitive in primitives:
+        counts = [str(s["parameters"]["primitives"].get(primitive, 0)) for s in summaries]
+        table.add_row(f"Primitive - {primitive}", "", *counts)
+    key, name, unit = PARAMETERS[-1]
+    table.add_row(name, unit, *(_range(s["parameters"][key]) for s in summaries))
+    return table
+
+
+def _best_label(summary: dict[str, Any]) -> str:
+    if summary["seeds"] == 1:
+        return str(summary["label"])
+    return f"{summary['label']} ({summary['best_run']})"
+
+
+def print_comparison(data: dict[str, Any]) -> None:
+    """The tables, the pairwise statistics and the notes, on stderr."""
+    from roachevo.report.tables import design_table
+
+    summaries = data["groups"]
+    err.print(results_table(summaries))
+    designs = {_best_label(s): (s["best"] or {}).get("design") for s in summaries}
+    err.print(design_table(designs, "Best design (of the best seed in a group)"))
+    several = [s for s in summaries if s["seeds"] > 1]
+    if several:
+        err.print(ranges_table(several))
+    for pair in data["pairs"]:
+        err.print(pair["sentence"], markup=False)
+    for note in data["notes"]:
+        err.print(f"note: {note}", markup=False)
+    files = data["files"]
+    err.print(f"wrote {files['figure']} and {files['json']}", markup=False)

@@ -1,0 +1,455 @@
+"""``roachevo compare``: statistics on hand-made data, hand-made runs, and two real tiny runs."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import typer
+from typer.testing import CliRunner
+
+from roachevo.cli.compare_command import compare
+from roachevo.report import stats
+from roachevo.report.compare import build_comparison
+from roachevo.report.curves import curve_records, learning_figure, render_learning_curves
+from roachevo.spec.loader import load_text
+from roachevo.store import GenerationRow, RunDir
+
+from .conftest import ROOT
+
+runner = CliRunner()
+SPEC = "name: x\nseed: {seed}\noptimiser: {{kind: {optimiser}}}\nterrain: {{kind: {terrain}}}\n"
+CUBE = {
+    "primitive": "cube",
+    "height": 0.03,
+    "width": 0.03,
+    "mass": 0.02,
+    "spring_constant": 0.5,
+    "joints": 3,
+}
+REINFORCE = [0.10, 0.12, 0.11, 0.09, 0.13]  # final objectives of seeds 0..4
+HILL = [0.15, 0.14, 0.16, 0.18, 0.17]
+
+
+def _app() -> typer.Typer:
+    """The command as the lead will register it: ``app.command()(compare)``."""
+    app = typer.Typer(pretty_exceptions_enable=False, add_completion=False)
+    app.command()(compare)
+
+    @app.callback()
+    def _root() -> None:
+        """Test app."""
+
+    return app
+
+
+def _design(seed: int) -> dict[str, Any]:
+    size = 0.010 + 0.001 * seed
+    return {
+        "primitive": "cylinder" if seed == 4 else "sphere",
+        "height": size,
+        "width": size,
+        "mass": 0.005 + 0.001 * seed,
+        "spring_constant": 0.02 + 0.01 * seed,
+        "joints": 0 if seed == 0 else 1,
+    }
+
+
+def make_run(
+    runs_dir: Path,
+    name: str,
+    final: float,
+    *,
+    seed: int = 0,
+    optimiser: str = "reinforce",
+    terrain: str = "flat",
+    generations: int = 3,
+) -> Path:
+    """A finished run whose best objective falls by 0.1 per generation to ``final``; its best
+    design (``_design(seed)``) is found in the last generation, the others are ``CUBE``."""
+    loaded = load_text(SPEC.format(seed=seed, optimiser=optimiser, terrain=terrain))
+    run = RunDir.create(runs_dir, name, loaded, generations, ["test"])
+    with run.database() as db:
+        for g in range(generations):
+            best = final + 0.1 * (generations - 1 - g)
+            design = _design(seed) if g == generations - 1 else CUBE
+            metrics = {"deviation": 2 * best, "cost_of_transport": 10 * best, "distance": 0.1}
+            db.add_generation(GenerationRow(g, CUBE, design, best, best, 0.5, 4, 0, 1.0, metrics))
+    run.update_manifest(status="finished", generations_done=generations)
+    return run.path
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """runs/reinforce-s0..4, runs/hill-s0..4 (hill_climb) and runs/hilly (one run on hills)."""
+    root = tmp_path_factory.mktemp("compare")
+    for seed, (a, b) in enumerate(zip(REINFORCE, HILL, strict=True)):
+        make_run(root / "runs", f"reinforce-s{seed}", a, seed=seed)
+        make_run(root / "runs", f"hill-s{seed}", b, seed=seed, optimiser="hill_climb")
+    make_run(root / "runs", "hilly", 0.3, terrain="hills")
+    for method in ("reinforce", "hill"):
+        for seed in range(5):
+            name = f"{method}-s{seed}"
+            shutil.copytree(root / "runs" / name, root / "groups" / method / name)
+    return root
+
+
+# --- statistics on hand-made data ---------------------------------------------------------
+
+
+def test_u_distribution_counts_every_ordering() -> None:
+    assert stats.u_distribution(3, 3) == [1, 1, 2, 3, 3, 3, 3, 2, 1, 1]
+    assert stats.u_distribution(1, 2) == [1, 1, 1]
+    for n1, n2 in [(1, 1), (2, 5), (5, 5), (7, 4)]:
+        counts = stats.u_distribution(n1, n2)
+        assert sum(counts) == math.comb(n1 + n2, n1) and len(counts) == n1 * n2 + 1
+        assert counts == counts[::-1]  # symmetric about n1 n2 / 2
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "u", "p"),
+    [
+        ([1, 2, 3, 4, 5], [6, 7, 8, 9, 10], 0.0, 2 / 252),  # the smallest p of 5 vs 5
+        ([1, 2, 3], [4, 5, 6], 0.0, 2 / 20),
+        ([1, 3, 5], [2, 4, 6], 3.0, 2 * 7 / 20),  # P(U <= 3) = (1 + 1 + 2 + 3) / 20
+        ([6, 7, 8, 9, 10], [1, 2, 3, 4, 5], 25.0, 2 / 252),
+    ],
+)
+def test_mann_whitney_exact(a: list[float], b: list[float], u: float, p: float) -> None:
+    result = stats.mann_whitney(a, b)
+    assert (result.u, result.method) == (u, "exact")
+    assert result.p == pytest.approx(p, rel=1e-12)
+
+
+def test_mann_whitney_normal_approximation_with_ties() -> None:
+    # ranks of 1 2 2 2 3 3 3 4: 1, 3, 3, 3, 6, 6, 6, 8; R_a = 1 + 3 + 3 + 6 = 13, U = 13 - 10
+    # var = 16/12 * (9 - (24 + 24) / 56) = 76/7; z = (|3 - 8| - 0.5) / sqrt(76/7)
+    result = stats.mann_whitney([1, 2, 2, 3], [2, 3, 3, 4])
+    assert (result.u, result.method) == (3.0, "normal")
+    assert result.p == pytest.approx(math.erfc(4.5 / math.sqrt(76 / 7) / math.sqrt(2)))
+    assert result.p == pytest.approx(0.172033708921823)
+    assert stats.mann_whitney([5, 5, 5], [5, 5, 5]).p == 1.0
+    big = stats.mann_whitney(np.arange(21.0), np.arange(21.0) + 100)  # no ties, n > 20
+    assert big.method == "normal" and big.u == 0.0 and big.p < 1e-6
+
+
+def test_mann_whitney_matches_scipy_when_available() -> None:
+    scipy_stats = pytest.importorskip("scipy.stats")
+    rng = np.random.default_rng(7)
+    for n1, n2, rounding in [(5, 5, 6), (4, 7, 1), (8, 8, 0), (12, 9, 3), (25, 30, 6)]:
+        a = np.round(rng.normal(0.0, 1.0, n1), rounding)
+        b = np.round(rng.normal(0.7, 1.0, n2), rounding)
+        ours = stats.mann_whitney(a, b)
+        method = "exact" if ours.method == "exact" else "asymptotic"
+        theirs = scipy_stats.mannwhitneyu(a, b, alternative="two-sided", method=method)
+        assert ours.u == pytest.approx(theirs.statistic)
+        assert ours.p == pytest.approx(theirs.pvalue, rel=1e-9)
+
+
+def test_cliffs_delta_and_magnitude() -> None:
+    # a > b in 1 pair (3 > 2), a < b in 4 + 3 + 3 + 1 = 11 pairs, 4 ties: (1 - 11) / 16
+    assert stats.cliffs_delta([1, 2, 2, 3], [2, 3, 3, 4]) == -0.625
+    assert stats.cliffs_delta(REINFORCE, HILL) == -1.0
+    assert stats.cliffs_delta([1, 2], [1, 2]) == 0.0
+    assert [stats.magnitude(d) for d in (0.1, -0.147, 0.3, 0.4, -0.474, 1.0)] == [
+        "negligible",
+        "small",
+        "small",
+        "medium",
+        "large",
+        "large",
+    ]
+
+
+def test_median_iqr() -> None:
+    s = stats.median_iqr([4, 1, 3, 2])
+    assert (s.median, s.q1, s.q3, s.min, s.max, s.n) == (2.5, 1.75, 3.25, 1.0, 4.0, 4)
+    assert stats.median_iqr([3, 1, 2]).__dict__ == stats.Spread(2, 1.5, 2.5, 1, 3, 3).__dict__
+    failed = stats.median_iqr([1.0, 2.0, math.inf])  # a run without any success
+    assert (failed.median, failed.q1, failed.q3) == (2.0, 1.5, math.inf)
+    with pytest.raises(ValueError, match="NaN"):
+        stats.median_iqr([1.0, math.nan])
+
+
+def test_bootstrap_is_deterministic_and_sane() -> None:
+    a, b = REINFORCE, HILL
+    first = stats.bootstrap_median_difference(a, b)
+    assert first == stats.bootstrap_median_difference(a, b)
+    assert first is not None and first.seed == stats.BOOTSTRAP_SEED
+    assert first.estimate == pytest.approx(-0.05)
+    assert first.low <= first.estimate <= first.high < 0
+    x, y = np.linspace(0.0, 1.0, 9) ** 2, np.linspace(0.2, 1.1, 8) ** 3
+    one, two = (stats.bootstrap_median_difference(x, y, resamples=500, seed=s) for s in (1, 2))
+    assert one is not None and two is not None and (one.low, one.high) != (two.low, two.high)
+    flat = stats.bootstrap_median_difference([2.0, 2.0, 2.0], [1.0, 1.0])
+    assert flat is not None and (flat.low, flat.high) == (1.0, 1.0)
+    assert stats.bootstrap_median_difference([1.0, math.inf], [1.0, 2.0]) is None
+
+
+def test_bootstrap_coverage_is_near_95_percent() -> None:
+    rng = np.random.default_rng(3)
+    hits = 0
+    for i in range(200):
+        a, b = rng.normal(1.0, 1.0, 25), rng.normal(0.0, 1.0, 25)
+        ci = stats.bootstrap_median_difference(a, b, resamples=1000, seed=i)
+        assert ci is not None
+        hits += ci.low <= 1.0 <= ci.high
+    assert 0.85 <= hits / 200 <= 0.995
+
+
+def test_sentence_in_plain_words() -> None:
+    a = stats.Sample("reinforce", tuple(REINFORCE), (0, 1, 2, 3, 4))
+    b = stats.Sample("hill_climb", tuple(HILL), (0, 1, 2, 3, 4))
+    pair = stats.compare_samples(a, b)
+    ci = pair["ci"]
+    assert pair["wins"] == {"wins": 5, "of": 5, "by_seed": True}
+    assert pair["sentence"] == (
+        "reinforce is better than hill_climb in 5 of 5 seeds (lower objective); "
+        f"median difference -0.0500 (95 % CI {ci['low']:.4f} to {ci['high']:.4f}); "
+        "Mann-Whitney U = 0, p = 0.0079 (exact); Cliff's delta = -1.00 (large)"
+    )
+    unpaired = stats.compare_samples(a, stats.Sample("b", tuple(HILL), (5, 6, 7, 8, 9)))
+    assert unpaired["wins"] == {"wins": 25, "of": 25, "by_seed": False}
+    one = stats.compare_samples(stats.Sample("x", (0.2,), (0,)), stats.Sample("y", (0.1,), (1,)))
+    assert one["mann_whitney"] is None and one["ci"] is None
+    assert one["sentence"] == (
+        "x is worse than y (higher objective); difference 0.100; "
+        "no test is possible with one seed (x and y each have a single run)"
+    )
+
+
+# --- hand-made runs -----------------------------------------------------------------------
+
+
+def _check_two_groups(data: dict[str, Any], labels: tuple[str, str]) -> None:
+    a, b = data["groups"]
+    assert (a["label"], b["label"]) == labels
+    assert (a["seeds"], b["seeds"], a["optimisers"], b["optimisers"]) == (
+        5,
+        5,
+        ["reinforce"],
+        ["hill_climb"],
+    )
+    assert a["final_objective"]["median"] == pytest.approx(0.11)
+    assert (a["final_objective"]["q1"], a["final_objective"]["q3"]) == pytest.approx((0.10, 0.12))
+    assert a["metrics"]["deviation"]["median"] == pytest.approx(0.22)
+    assert a["evaluations"]["median"] == 12 and a["wall_time"]["median"] == 3.0
+    assert a["best_run"] == "reinforce-s3" and a["best"]["design"] == _design(3)
+    [pair] = data["pairs"]
+    assert pair["difference"] == pytest.approx(-0.05)
+    assert pair["mann_whitney"] == {"u": 0.0, "p": pytest.approx(2 / 252), "method": "exact"}
+    assert (pair["cliffs_delta"], pair["magnitude"]) == (-1.0, "large")
+    assert pair["sentence"].startswith(f"{labels[0]} is better than {labels[1]} in 5 of 5 seeds")
+
+
+def test_groups_given_as_directories(runs: Path) -> None:
+    groups = runs / "groups"
+    data = build_comparison([str(groups / "reinforce"), str(groups / "hill")]).as_dict()
+    _check_two_groups(data, ("reinforce", "hill"))
+    assert data["scenario"]["same"] and data["notes"] == []
+
+
+def test_groups_given_as_globs(runs: Path) -> None:
+    globs = (str(runs / "runs" / "reinforce-*"), str(runs / "runs" / "hill-s*"))
+    _check_two_groups(build_comparison(globs).as_dict(), globs)
+
+
+def test_table_5_3_ranges_and_primitive_counts(runs: Path) -> None:
+    data = build_comparison([str(runs / "groups" / "reinforce")]).as_dict()
+    p = data["groups"][0]["parameters"]
+    assert p["designs"] == 5
+    assert (p["height"]["min"], p["height"]["max"], p["height"]["unit"]) == pytest.approx(
+        (0.010, 0.014, "m")
+    )
+    assert (p["mass"]["min"], p["mass"]["max"]) == pytest.approx((0.005, 0.009))
+    assert (p["spring_constant"]["min"], p["spring_constant"]["max"]) == pytest.approx((0.02, 0.06))
+    assert p["spring_constant"]["unit"] == "N m/rad"
+    assert (p["joints"]["min"], p["joints"]["max"]) == (0, 1)
+    assert isinstance(p["joints"]["max"], int)
+    assert p["primitives"] == {"cube": 0, "cylinder": 1, "sphere": 4}
+    assert data["pairs"] == []
+
+
+def test_a_different_scenario_is_said(runs: Path) -> None:
+    data = build_comparison([str(runs / "runs" / "reinforce-s0"), str(runs / "runs" / "hilly")])
+    payload = data.as_dict()
+    assert payload["scenario"]["differs"] == ["terrain"] and not payload["scenario"]["same"]
+    assert payload["scenario"]["by_group"]["hilly"]["terrain"]["kind"] == "hills"
+    assert any("different scenarios: terrain differ" in n for n in payload["notes"])
+    [pair] = payload["pairs"]
+    assert pair["difference"] == pytest.approx(0.10 - 0.3) and pair["mann_whitney"] is None
+    assert "no test is possible with one seed" in pair["sentence"]
+
+
+def test_a_glob_expanded_by_the_shell_is_pointed_out(runs: Path) -> None:
+    single = [str(runs / "runs" / f"reinforce-s{i}") for i in range(3)]
+    comparison = build_comparison(single)
+    assert len(comparison.pairs) == 3
+    assert any("quote the glob ('reinforce-s*')" in n for n in comparison.notes)
+
+
+def test_learning_curve_records_and_figure(runs: Path, tmp_path: Path) -> None:
+    make_run(tmp_path / "short", "s0", 0.2, seed=0, generations=2)
+    make_run(tmp_path / "short", "s1", 0.4, seed=1, generations=4)
+    comparison = build_comparison([str(runs / "groups" / "reinforce"), str(tmp_path / "short")])
+    first, short = comparison.curves
+    assert (first.label, first.seeds, first.generation, first.evaluations) == (
+        "reinforce",
+        5,
+        [0, 1, 2],
+        [4.0, 8.0, 12.0],
+    )
+    assert first.median == pytest.approx([0.31, 0.21, 0.11]) and first.standard == [0.5] * 3
+    assert short.generation == [0, 1]  # stops where the shortest seed stops
+    assert short.median == pytest.approx([(0.3 + 0.7) / 2, (0.2 + 0.6) / 2])
+    assert any("2 to 4 generations" in n for n in comparison.notes)
+    fig = learning_figure(comparison.curves)
+    for ax in fig.axes:  # per group a median line, plus one shared standard-leg line
+        assert len(ax.get_lines()) == 2 + 1
+        assert [len(line.get_xdata()) for line in ax.get_lines()[:2]] == [3, 2]
+    out = render_learning_curves(comparison.curves, tmp_path / "curves.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+
+
+def test_one_standard_line_per_group_when_they_differ() -> None:
+    from roachevo.report.curves import RunCurve
+
+    a = RunCurve((0, 1), (4, 8), (1.0, 0.5), (0.7, 0.7))
+    b = RunCurve((0, 1), (4, 8), (math.inf, 2.0), (0.9, 0.8))  # no success in generation 0
+    records = curve_records({"a": [a], "b": [b]})
+    assert records[1].median == [None, 2.0] and records[0].standard == [0.7, 0.7]
+    assert len(learning_figure(records).axes[0].get_lines()) == 4
+
+
+def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    args = ["compare", str(runs / "groups" / "reinforce"), str(runs / "groups" / "hill")]
+    result = runner.invoke(_app(), [*args, "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    printed = json.loads(result.stdout)
+    assert printed == json.loads((out / "comparison.json").read_text(encoding="utf-8"))
+    assert set(printed) == {
+        "format",
+        "statistics",
+        "groups",
+        "pairs",
+        "scenario",
+        "notes",
+        "curves",
+        "files",
+    }
+    assert (out / "learning_curves.png").stat().st_size > 10_000
+    tables = runner.invoke(_app(), [*args, "--out", str(out)])
+    assert tables.exit_code == 0 and tables.stdout == ""
+    for text in ("Final results", "Table 5.3", "Primitive - sphere", "N m/rad", "in 5 of 5 seeds"):
+        assert text in tables.stderr
+
+
+def _one_line_error(args: list[str], expected: str) -> None:
+    result = runner.invoke(_app(), ["compare", *args])
+    assert result.exit_code == 2, result.output
+    assert isinstance(result.exception, SystemExit)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and expected in lines[0], result.stderr
+    assert "Traceback" not in result.output
+
+
+def test_bad_inputs_give_one_line_and_exit_2(runs: Path, tmp_path: Path) -> None:
+    (tmp_path / "file.txt").write_text("x", encoding="utf-8")
+    (tmp_path / "empty").mkdir()
+    RunDir.create(tmp_path / "fresh", "r", load_text("name: r\n"), 3, ["test"])
+    broken = tmp_path / "broken"
+    shutil.copytree(runs / "runs" / "hilly", broken)
+    (broken / "spec.yaml").unlink()
+    good = str(runs / "runs" / "hilly")
+    _one_line_error([good, str(tmp_path / "nope")], "no such run directory or group")
+    _one_line_error([good, str(tmp_path / "zzz-*")], "no run directory matches this pattern")
+    _one_line_error([good, str(tmp_path / "file.txt")], "a file, not a run directory")
+    _one_line_error([good, str(tmp_path / "empty")], "neither a run directory nor a directory")
+    _one_line_error([good, str(tmp_path / "fresh" / "r")], "no finished generation yet")
+    _one_line_error([good, str(broken)], "no spec.yaml")
+    (tmp_path / "corrupt").mkdir()
+    shutil.copytree(runs / "runs" / "hilly", tmp_path / "corrupt" / "c")
+    (tmp_path / "corrupt" / "c" / "run.sqlite").write_bytes(b"not a database at all" * 100)
+    _one_line_error([good, str(tmp_path / "corrupt" / "c")], "run.sqlite")
+    _one_line_error([good, "--out", str(tmp_path / "file.txt" / "sub")], "cannot write")
+
+
+def test_run_without_generations_is_skipped_inside_a_group(runs: Path, tmp_path: Path) -> None:
+    group = tmp_path / "group"
+    shutil.copytree(runs / "groups" / "reinforce", group)
+    RunDir.create(group, "reinforce-s5", load_text("name: r\nseed: 5\n"), 3, ["test"])
+    data = build_comparison([str(group)]).as_dict()
+    assert data["groups"][0]["seeds"] == 5 and len(data["groups"][0]["skipped"]) == 1
+    assert any("skipped" in n and "no finished generation yet" in n for n in data["notes"])
+
+
+def test_a_run_being_written_is_read(runs: Path, tmp_path: Path) -> None:
+    path = make_run(tmp_path, "live", 0.2, generations=2)
+    run = RunDir.open(path)
+    run.update_manifest(status="running")
+    with run.lock(), run.database() as db, db.transaction() as conn:
+        conn.execute("INSERT INTO meta VALUES ('uncommitted', 'x')")  # a writer mid-transaction
+        comparison = build_comparison([str(path), str(runs / "runs" / "hilly")])
+        [live, _] = comparison.summaries
+        assert live["runs"][0]["status"] == "running" and live["generations"]["median"] == 2
+        assert any("live is still running" in n for n in comparison.notes)
+
+
+def test_importing_the_command_stays_light() -> None:
+    code = (
+        "import sys, roachevo.cli.compare_command\n"
+        "print(','.join(m for m in ('matplotlib', 'torch', 'mujoco') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+# --- two real tiny runs -------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_compare_two_real_runs(tmp_path: Path) -> None:
+    from roachevo.cli.app import app
+
+    tiny = [
+        "--set",
+        "evolution.generations=2",
+        "--set",
+        "optimiser.population=4",
+        "--set",
+        "optimiser.iterations=1",
+        "--set",
+        "episode.steps=200",
+    ]
+    spec = str(ROOT / "examples" / "quickstart.yaml")
+    for name, extra in (("a", []), ("b", ["--seed", "1", "--set", "optimiser.kind=hill_climb"])):
+        args = ["run", spec, "--runs-dir", str(tmp_path), "--name", name, *tiny, *extra]
+        result = runner.invoke(app, [*args, "--json"])
+        assert result.exit_code == 0, result.output
+    out = tmp_path / "cmp"
+    result = runner.invoke(
+        _app(), ["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(out), "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    a, b = data["groups"]
+    assert (a["optimisers"], b["optimisers"]) == (["reinforce"], ["hill_climb"])
+    assert a["evaluations"]["median"] == b["evaluations"]["median"] == 8
+    assert [len(c["generation"]) for c in data["curves"]] == [2, 2]
+    [pair] = data["pairs"]
+    expected = a["final_objective"]["median"] - b["final_objective"]["median"]
+    assert pair["difference"] == pytest.approx(expected) and pair["mann_whitney"] is None
+    assert data["scenario"]["same"] and a["best"]["design"]["primitive"] in {
+        "cube",
+        "cylinder",
+        "sphere",
+    }
+    assert (out / "learning_curves.png").stat().st_size > 10_000
