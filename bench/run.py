@@ -33,8 +33,11 @@ print(json.dumps({"code": code, "self_kb": self_kb}), file=sys.stderr)
 """
 
 
-def one_run(spec: Path, backend: str, workers: int) -> dict[str, float]:
+def one_run(
+    spec: Path, backend: str, workers: int, overrides: list[str] | None = None
+) -> dict[str, float]:
     """Run a spec in a fresh process; return wall time, episodes, peak memory."""
+    extra = [arg for o in overrides or [] for arg in ("--set", o)]
     with tempfile.TemporaryDirectory() as runs:
         cmd = [
             sys.executable,
@@ -49,6 +52,7 @@ def one_run(spec: Path, backend: str, workers: int) -> dict[str, float]:
             f"evaluation.backend={backend}",
             "--workers",
             str(workers),
+            *extra,
         ]
         start = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
