@@ -79,3 +79,16 @@ def test_optim_never_imports_the_simulator() -> None:
     for path in (ROOT / "roachevo" / "optim").rglob("*.py"):
         names = _imports(path)
         assert not {n for n in names if n.startswith("roachevo.sim") or n.startswith("mujoco")}
+
+
+@pytest.mark.slow
+def test_optimisers_load_their_heavy_libraries_only_when_used() -> None:
+    code = (
+        "import sys\n"
+        "from roachevo.optim import SearchSpace, create\n"
+        "from roachevo.spec.run import HillClimbOptions\n"
+        "create(SearchSpace(4, (3, 4)), HillClimbOptions(), 0)\n"
+        "print('HEAVY=' + ','.join(m for m in ('torch', 'cma') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "HEAVY=\n" in out.stdout + "\n"

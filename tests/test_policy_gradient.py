@@ -22,6 +22,7 @@ import torch
 
 from roachevo.design.genome import Genome
 from roachevo.optim import ActorCritic, Reinforce, SearchSpace
+from roachevo.optim.base import penalise_failures
 from roachevo.optim.policy import (
     CANDIDATE_PROBABILITY,
     DTYPE,
@@ -29,7 +30,6 @@ from roachevo.optim.policy import (
     candidate_bonus,
     centred_ranks,
     genomes_to_tensors,
-    penalise_failures,
     surrogate_loss,
     torch_generator,
 )

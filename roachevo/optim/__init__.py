@@ -1,40 +1,60 @@
-"""Ask/tell optimisers over genomes; importing this package registers all of them.
+"""Ask/tell optimisers over genomes, loaded on demand by kind.
 
 Kinds: ``reinforce`` (report 3.5), ``actor_critic`` (3.6), ``hill_climb`` (the report's
 baseline), ``genetic`` (Algorithm 1), ``cmaes`` (the ``cma`` library), ``random`` (the floor).
+A kind's module is imported the first time it is asked for, so a hill-climbing run never
+pays for importing torch (about 1.5 s and 250 MiB) and only CMA-ES imports ``cma``.
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
-from roachevo.optim.actor_critic import ActorCritic
-from roachevo.optim.base import Optimiser, SearchSpace, register, registered
-from roachevo.optim.cmaes import Cmaes
-from roachevo.optim.genetic import Genetic
-from roachevo.optim.hill_climb import HillClimb
-from roachevo.optim.random_search import RandomSearch
-from roachevo.optim.reinforce import Reinforce
+from roachevo.optim import base
+from roachevo.optim.base import Optimiser, SearchSpace, register
+
+MODULES = {
+    "reinforce": "roachevo.optim.reinforce",
+    "actor_critic": "roachevo.optim.actor_critic",
+    "hill_climb": "roachevo.optim.hill_climb",
+    "genetic": "roachevo.optim.genetic",
+    "cmaes": "roachevo.optim.cmaes",
+    "random": "roachevo.optim.random_search",
+}
+_CLASSES = {
+    "Reinforce": "reinforce",
+    "ActorCritic": "actor_critic",
+    "HillClimb": "hill_climb",
+    "Genetic": "genetic",
+    "Cmaes": "cmaes",
+    "RandomSearch": "random",
+}
+
+
+def load(kind: str) -> type[Optimiser]:
+    """The optimiser class of ``kind``, importing its module if needed."""
+    if kind not in MODULES:
+        raise KeyError(f"no optimiser of kind {kind!r}; known: {sorted(MODULES)}")
+    importlib.import_module(MODULES[kind])
+    return base.registered()[kind]
+
+
+def registered() -> dict[str, type[Optimiser]]:
+    """Every optimiser class by kind (imports them all)."""
+    return {kind: load(kind) for kind in MODULES}
 
 
 def create(space: SearchSpace, options: Any, seed: int) -> Optimiser:
-    """The registered optimiser of kind ``options.kind``."""
-    kinds = registered()
-    if options.kind not in kinds:
-        raise KeyError(f"no optimiser of kind {options.kind!r}; known: {sorted(kinds)}")
-    return kinds[options.kind](space, options, seed)
+    """The optimiser of kind ``options.kind``."""
+    return load(options.kind)(space, options, seed)
 
 
-__all__ = [
-    "ActorCritic",
-    "Cmaes",
-    "Genetic",
-    "HillClimb",
-    "Optimiser",
-    "RandomSearch",
-    "Reinforce",
-    "SearchSpace",
-    "create",
-    "register",
-    "registered",
-]
+def __getattr__(name: str) -> Any:
+    """``from roachevo.optim import Reinforce`` still works, lazily."""
+    if name in _CLASSES:
+        return load(_CLASSES[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [*_CLASSES, "Optimiser", "SearchSpace", "create", "load", "register", "registered"]

@@ -31,8 +31,8 @@ import numpy as np
 import torch
 
 from roachevo.design.genome import Genome
-from roachevo.optim.base import SearchSpace, register
-from roachevo.optim.policy import DTYPE, MLP, centred_ranks, penalise_failures
+from roachevo.optim.base import SearchSpace, penalise_failures, register
+from roachevo.optim.policy import DTYPE, MLP, centred_ranks
 from roachevo.optim.reinforce import Reinforce
 
 CRITIC_STEPS = 10

@@ -125,6 +125,17 @@ class Optimiser(ABC):
     def _load(self, state: dict[str, Any]) -> None: ...
 
 
+def penalise_failures(objectives: Sequence[float]) -> np.ndarray | None:
+    """Objectives with ``inf`` (failed evaluations) replaced by the worst finite value plus
+    ``max(1, worst - best)``, so a failure ranks last; ``None`` when nothing is finite."""
+    values = np.asarray(objectives, dtype=float)
+    finite = np.isfinite(values)
+    if not finite.any():
+        return None
+    worst, best = values[finite].max(), values[finite].min()
+    return np.where(finite, values, worst + max(1.0, worst - best))
+
+
 Factory = Callable[[SearchSpace, Any, int], Optimiser]
 _REGISTRY: dict[str, type[Optimiser]] = {}
 

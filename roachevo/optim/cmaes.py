@@ -25,8 +25,7 @@ from typing import Any
 import numpy as np
 
 from roachevo.design.genome import Genome, reflect
-from roachevo.optim.base import Optimiser, SearchSpace, register
-from roachevo.optim.policy import penalise_failures
+from roachevo.optim.base import Optimiser, SearchSpace, penalise_failures, register
 
 MIN_POPULATION = 3
 

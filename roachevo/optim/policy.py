@@ -59,17 +59,6 @@ def encode(genome: Genome, space: SearchSpace) -> torch.Tensor:
     return torch.cat(parts)
 
 
-def penalise_failures(objectives: Sequence[float]) -> np.ndarray | None:
-    """Objectives with ``inf`` (failed evaluations) replaced by the worst finite value plus
-    ``max(1, worst - best)``, so a failure ranks last; ``None`` when nothing is finite."""
-    values = np.asarray(objectives, dtype=float)
-    finite = np.isfinite(values)
-    if not finite.any():
-        return None
-    worst, best = values[finite].max(), values[finite].min()
-    return np.where(finite, values, worst + max(1.0, worst - best))
-
-
 def centred_ranks(values: np.ndarray) -> np.ndarray:
     """Ranks scaled to [-0.5, 0.5] (lowest value -0.5); ties keep their order of appearance."""
     n = len(values)

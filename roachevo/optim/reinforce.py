@@ -24,13 +24,12 @@ import numpy as np
 import torch
 
 from roachevo.design.genome import Genome
-from roachevo.optim.base import Optimiser, SearchSpace, register
+from roachevo.optim.base import Optimiser, SearchSpace, penalise_failures, register
 from roachevo.optim.policy import (
     DTYPE,
     DesignPolicy,
     centred_ranks,
     genomes_to_tensors,
-    penalise_failures,
     surrogate_loss,
     torch_generator,
 )
