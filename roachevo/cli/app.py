@@ -10,6 +10,7 @@ from roachevo import __version__
 from roachevo.cli import (
     compare_command,
     evaluate_command,
+    render_export_commands,
     report_command,
     run_commands,
     spec_commands,
@@ -51,6 +52,8 @@ app.command()(run_commands.resume)
 app.command()(run_commands.show)
 app.command()(report_command.report)
 app.command()(compare_command.compare)
+app.command()(render_export_commands.render)
+app.command()(render_export_commands.export)
 
 
 def main() -> None:

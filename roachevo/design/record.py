@@ -12,24 +12,11 @@ import numbers
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Literal, get_args
 
+from roachevo.spec.geometry import tip_volume
+
 Primitive = Literal["cube", "cylinder", "sphere"]
 PRIMITIVES: tuple[str, ...] = get_args(Primitive)
 MAX_JOINTS = 3
-
-
-def tip_volume(primitive: str, height: float, width: float) -> float:
-    """Volume of a tip in m^3.
-
-    cube: a box ``height`` (along the leg) x ``width`` x ``width``; cylinder: diameter
-    ``width``, axis along the leg, length ``height``; sphere: diameter ``height``.
-    """
-    if primitive == "cube":
-        return height * width * width
-    if primitive == "cylinder":
-        return math.pi * width * width * height / 4.0
-    if primitive == "sphere":
-        return math.pi * height**3 / 6.0
-    raise ValueError(f"unknown primitive {primitive!r}; expected one of {PRIMITIVES}")
 
 
 def coerce_numbers(obj: Any) -> None:

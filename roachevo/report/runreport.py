@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -10,7 +9,7 @@ from typing import Any
 from roachevo.design.record import Design
 from roachevo.report import figures
 from roachevo.report.summary import best_row, run_summary
-from roachevo.report.tables import DESIGN_ROWS, METRIC_ROWS
+from roachevo.report.tables import DESIGN_ROWS, METRIC_ROWS, fmt
 from roachevo.report.trajectory import plot_trajectories, trajectory_records
 from roachevo.sim.episode import Recording, Scenario, run_episode
 from roachevo.store import EvaluationRow, RunDir, StoreError
@@ -24,14 +23,6 @@ def _replay(scenario: Scenario, row: EvaluationRow) -> Recording | None:
     return result.recording
 
 
-def _fmt(value: Any) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        return "failed" if not math.isfinite(value) else f"{value:.4g}"
-    return str(value)
-
-
 def _markdown_table(columns: dict[str, dict[str, Any] | None], rows: Sequence[tuple]) -> str:
     head = "| | unit | " + " | ".join(columns) + " |"
     lines = [head, "|" + "---|" * (len(columns) + 2)]
@@ -41,11 +32,11 @@ def _markdown_table(columns: dict[str, dict[str, Any] | None], rows: Sequence[tu
             if not col:
                 cells.append("-")
             elif key == "objective":
-                cells.append(_fmt(col.get("objective")))
+                cells.append(fmt(col.get("objective")))
             elif "metrics" in col and key in col["metrics"]:
-                cells.append(_fmt(col["metrics"][key]))
+                cells.append(fmt(col["metrics"][key]))
             else:
-                cells.append(_fmt((col.get("design") or {}).get(key)))
+                cells.append(fmt((col.get("design") or {}).get(key)))
         label = name.replace("|", "\\|")
         lines.append(f"| {label} | {unit} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

@@ -26,7 +26,8 @@ METRIC_ROWS = (
 )
 
 
-def _fmt(value: Any) -> str:
+def fmt(value: Any) -> str:
+    """A table cell: 4 significant digits, ``failed`` for inf/NaN, ``-`` for nothing."""
     if value is None:
         return "-"
     if isinstance(value, float):
@@ -42,7 +43,7 @@ def design_table(designs: Mapping[str, Mapping[str, Any] | None], title: str) ->
     for label in designs:
         table.add_column(label, justify="right")
     for key, name, unit in DESIGN_ROWS:
-        row = [_fmt(d.get(key) if d else None) for d in designs.values()]
+        row = [fmt(d.get(key) if d else None) for d in designs.values()]
         table.add_row(name, unit, *row)
     return table
 
@@ -60,8 +61,8 @@ def metrics_table(results: Mapping[str, Mapping[str, Any] | None], title: str) -
             if not result:
                 row.append("-")
             elif key == "objective":
-                row.append(_fmt(result.get("objective")))
+                row.append(fmt(result.get("objective")))
             else:
-                row.append(_fmt(result.get("metrics", {}).get(key)))
+                row.append(fmt(result.get("metrics", {}).get(key)))
         table.add_row(name, unit, *row)
     return table

@@ -1,0 +1,235 @@
+"""Evaluate on a Ray cluster: a pool of actors, each holding the spec's scenario.
+
+``evaluation.address`` picks the cluster: ``auto`` (the running cluster started with
+``ray start --head`` on this machine, or ``RAY_ADDRESS``), ``ray://host:port`` (Ray Client) or
+``host:port``; ``null`` starts a private local Ray instance with ``workers`` CPUs for the run and
+shuts it down on :meth:`RayBackend.close`. A cluster this backend only connected to is never
+stopped, only disconnected from.
+
+Each actor (one CPU) builds the scenario once from the spec's JSON (about 1.7 kB, passed by value:
+Ray inlines it in the actor's creation task, so a restarted actor always has it; an object-store
+argument would make Ray log an error about restartable actors, ray-project/ray#53727).
+Designs are dispatched dynamically, two in flight per actor, and gathered by index, so results
+are in order and equal the serial backend's: an evaluation depends only on (design, seeds).
+
+An actor whose process dies (killed, out of memory, node lost) is restarted and its unfinished
+evaluations retried (``max_restarts``, ``max_task_retries``); a design that kills its worker
+``TASK_RETRIES + 1`` times fails the batch with a ``RuntimeError``. An unreachable address is
+refused within about ``CONNECT_TIMEOUT_S`` seconds with a one-line ``RuntimeError``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import socket
+import warnings
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
+
+import ray
+
+import roachevo
+from roachevo.backends.base import Backend
+from roachevo.design.record import Design
+from roachevo.sim.episode import Scenario
+from roachevo.sim.evaluate import Evaluation, evaluate_design
+from roachevo.spec.model import Spec
+
+CONNECT_TIMEOUT_S = 5.0  # TCP reachability check of the cluster's address [s]
+STARTUP_TIMEOUT_S = 120.0  # all actors must be up by then (CPUs free on the cluster) [s]
+TASK_RETRIES = 2  # re-runs of an evaluation whose worker process died
+IN_FLIGHT = 2  # evaluations queued per actor: hides the round trip behind the running one
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "MUJOCO_GL": "egl"}  # workers simulate, never render
+RAY_LOGGING = logging.ERROR  # Ray's INFO/WARNING start-up chatter stays off the terminal
+
+
+class _Worker:
+    """One actor: the scenario built once, then one evaluation per call."""
+
+    def __init__(self, spec_json: str):
+        self.scenario = Scenario.from_spec(Spec.model_validate_json(spec_json))
+
+    def evaluate(self, design: Design, seeds: tuple[int, ...]) -> Evaluation:
+        """Evaluate one design; per-episode trajectories are dropped (they are not stored)."""
+        return replace(evaluate_design(self.scenario, design, seeds), episodes=())
+
+    def info(self) -> tuple[int, str]:
+        """(process id, roachevo version) of this worker."""
+        return os.getpid(), roachevo.__version__
+
+
+_RemoteWorker: Any = ray.remote(num_cpus=1, max_restarts=-1, max_task_retries=TASK_RETRIES)(_Worker)
+
+
+class RayBackend(Backend):
+    """``workers`` single-CPU actors on a Ray cluster (``None``: one per CPU of the cluster)."""
+
+    name = "ray"
+
+    def __init__(self, spec: Spec, workers: int | None = None):
+        address = spec.evaluation.address
+        self._owns_connection = False
+        self._actors: list[Any] = []
+        if not ray.is_initialized():  # else: reuse the caller's connection, leave it open
+            _connect(address, workers)
+            self._owns_connection = True
+        try:
+            if workers is None:
+                workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+            super().__init__(spec, max(1, workers))
+            self._spec_json = spec.model_dump_json()
+            self._start_actors()
+        except BaseException:
+            self.close()
+            raise
+
+    def _start_actors(self) -> None:
+        options = {"runtime_env": {"env_vars": dict(WORKER_ENV)}}
+        self._actors = [
+            _RemoteWorker.options(**options).remote(self._spec_json) for _ in range(self.workers)
+        ]
+        try:
+            infos = ray.get([a.info.remote() for a in self._actors], timeout=STARTUP_TIMEOUT_S)
+        except ray.exceptions.GetTimeoutError:
+            cpus = int(ray.cluster_resources().get("CPU", 0))
+            raise RuntimeError(
+                f"only some of {self.workers} Ray workers started within {STARTUP_TIMEOUT_S:.0f} s"
+                f" (the cluster has {cpus} CPUs); lower evaluation.workers or add nodes"
+            ) from None
+        except ray.exceptions.RayActorError as exc:
+            raise RuntimeError(
+                f"Ray workers could not start the evaluator ({_first_line(exc)}); "
+                f"is roachevo {roachevo.__version__} installed on every node?"
+            ) from None
+        versions = {version for _, version in infos}
+        if versions != {roachevo.__version__}:
+            raise RuntimeError(
+                f"Ray workers run roachevo {', '.join(sorted(versions))} but this process runs "
+                f"{roachevo.__version__}; install the same version on every node"
+            )
+
+    def worker_pids(self) -> list[int]:
+        """The process id of each actor, in pool order (for diagnostics and tests)."""
+        return [pid for pid, _ in ray.get([a.info.remote() for a in self._actors])]
+
+    def evaluate(
+        self, designs: Sequence[Design], seeds: Sequence[Sequence[int]]
+    ) -> list[Evaluation]:
+        """Evaluate the batch on the actors, results in the order of ``designs``."""
+        if len(designs) != len(seeds):
+            raise ValueError(f"{len(designs)} designs but {len(seeds)} seed lists")
+        if not self._actors:
+            raise RuntimeError("the Ray backend is closed")
+        work = iter(enumerate(zip(designs, seeds, strict=True)))
+        pending: dict[Any, tuple[int, Any]] = {}
+        results: list[Evaluation | None] = [None] * len(designs)
+
+        def submit(actor: Any) -> None:
+            item = next(work, None)
+            if item is not None:
+                index, (design, design_seeds) = item
+                pending[actor.evaluate.remote(design, tuple(design_seeds))] = (index, actor)
+
+        for _ in range(IN_FLIGHT):
+            for actor in self._actors:
+                submit(actor)
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            for ref in done:
+                index, actor = pending.pop(ref)
+                results[index] = self._result(ref, index)
+                submit(actor)
+        return [r for r in results if r is not None]
+
+    @staticmethod
+    def _result(ref: Any, index: int) -> Evaluation:
+        try:
+            result: Evaluation = ray.get(ref)
+        except ray.exceptions.RayActorError as exc:
+            raise RuntimeError(
+                f"design {index} of the batch: its Ray worker died {TASK_RETRIES + 1} times "
+                f"({_first_line(exc)}); out of memory, a crash in the simulator, or lost nodes?"
+            ) from None
+        return result
+
+    def close(self) -> None:
+        """Stop the actors; shut down the local instance or disconnect, if this backend
+        started the connection (idempotent)."""
+        actors, self._actors = self._actors, []
+        for actor in actors:
+            with contextlib.suppress(Exception):  # already dead, or the cluster is gone
+                ray.kill(actor)
+        if self._owns_connection:
+            self._owns_connection = False
+            if ray.is_initialized():
+                ray.shutdown()
+
+
+def _connect(address: str | None, workers: int | None) -> None:
+    """``ray.init`` for ``address``: a new local instance when ``None``, else a cluster."""
+    if address is None:
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+        ray.init(
+            address="local",  # never a cluster named by RAY_ADDRESS
+            num_cpus=workers,
+            include_dashboard=False,
+            logging_level=RAY_LOGGING,
+            log_to_driver=False,
+        )
+        return
+    _check_reachable(address)
+    try:
+        with warnings.catch_warnings():  # Ray Client warns, then raises what we report
+            warnings.simplefilter("ignore", UserWarning)
+            ray.init(address=address, logging_level=RAY_LOGGING, log_to_driver=False)
+    except ConnectionError as exc:
+        found = "no running Ray cluster on this machine" if address == "auto" else _first_line(exc)
+        raise RuntimeError(
+            f"evaluation.address {address!r}: {found}; start one with `ray start --head`, "
+            "or give its address (RAY_ADDRESS, 'ray://head:10001')"
+        ) from None
+
+
+def _check_reachable(address: str) -> None:
+    """Fail fast if nothing listens at the address (``ray.init`` would wait for minutes)."""
+    target = _dial_target(address)
+    if target is None:
+        return
+    host, sep, port = target.rpartition(":")
+    if not sep or not port.isdigit():
+        raise ValueError(
+            f"evaluation.address {address!r}: expected 'auto', 'ray://host:port' or 'host:port'"
+        )
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise RuntimeError(
+            f"evaluation.address {address!r}: cannot reach a Ray cluster at {target} ({reason}); "
+            "start one with `ray start --head` or fix the address"
+        ) from None
+
+
+def _dial_target(address: str) -> str | None:
+    """The ``host:port`` that ``ray.init(address)`` will connect to, if known beforehand."""
+    if address == "auto":
+        env = os.environ.get("RAY_ADDRESS", "")
+        if env and env != "auto":
+            return _dial_target(env)
+        try:  # the cluster `ray start --head` recorded; absent: ray.init reports it quickly
+            from ray._private.services import find_bootstrap_address
+
+            found: str | None = find_bootstrap_address(None)
+        except (ImportError, AttributeError, TypeError):
+            return None
+        return found
+    return address.removeprefix("ray://")
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__

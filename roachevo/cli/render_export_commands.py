@@ -1,0 +1,96 @@
+"""``roachevo render`` and ``roachevo export``: a stored design as images, MJCF, YAML and STL."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from roachevo.cli.console import err, fail
+
+RunDirArgument = Annotated[Path, typer.Argument(metavar="RUN_DIR", help="A run directory.")]
+DesignOption = Annotated[
+    str,
+    typer.Option(
+        "--design",
+        metavar="best|initial|standard",
+        help="Which stored evaluation: the best search row, the initial or the standard design.",
+    ),
+]
+
+
+RenderOut = Annotated[
+    Path | None,
+    typer.Option(
+        "--out",
+        help="FILE.png (a still), .gif or .mp4 (needs imageio-ffmpeg); "
+        "default: NAME-DESIGN.png in the current directory.",
+    ),
+]
+CloseupOption = Annotated[
+    bool, typer.Option("--closeup", help="A close-up of the front leg tips, standing (PNG).")
+]
+FpsOption = Annotated[
+    float, typer.Option("--fps", help="Video frames per second of simulated time.")
+]
+AtOption = Annotated[
+    float | None,
+    typer.Option("--at", help="Time of a still (s of simulated time); default: the end."),
+]
+
+
+def render(
+    run_dir: RunDirArgument,
+    design: DesignOption = "best",
+    out: RenderOut = None,
+    closeup: CloseupOption = False,
+    width: Annotated[int, typer.Option("--width", help="Image width (pixels).")] = 640,
+    height: Annotated[int, typer.Option("--height", help="Image height (pixels).")] = 480,
+    fps: FpsOption = 30.0,
+    at: AtOption = None,
+) -> None:
+    """Replay a stored evaluation exactly and render it headless (PNG, GIF or MP4)."""
+    from roachevo.report.export import ReportError
+    from roachevo.report.render import RenderRequest, default_out, render_run
+    from roachevo.store import StoreError
+
+    target = out if out is not None else default_out(run_dir, design, closeup)
+    request = RenderRequest(run_dir, target, design, closeup, width, height, fps, at)
+    try:
+        result = render_run(request)
+    except (StoreError, ReportError) as exc:
+        raise fail([str(exc)]) from None
+    for warning in result.warnings:
+        err.print(f"warning: {warning}", markup=False)
+    err.print(
+        f"wrote {result.path} ({result.frames} frame(s), {result.chosen.which} design of "
+        f"{result.chosen.run_name}, replayed objective {result.objective:.6g}, "
+        f"GL {result.backend})",
+        markup=False,
+    )
+
+
+def export(
+    run_dir: RunDirArgument,
+    out: Annotated[
+        Path, typer.Option("--out", help="Directory to write into (created if missing).")
+    ],
+    design: DesignOption = "best",
+    units: Annotated[str, typer.Option("--units", metavar="m|mm", help="Units of tip.stl.")] = "m",
+) -> None:
+    """Write robot.xml (standalone MJCF), design.yaml and tip.stl for a stored design."""
+    from roachevo.report.export import ReportError, export_run
+    from roachevo.store import StoreError
+
+    try:
+        result = export_run(run_dir, out, design, units)
+    except (StoreError, ReportError) as exc:
+        raise fail([str(exc)]) from None
+    names = ", ".join(p.name for p in result.files)
+    err.print(
+        f"wrote {names} in {out} ({result.chosen.which} design of {result.chosen.run_name}, "
+        f"generation {result.chosen.row.generation}; tip.stl: {result.triangles} triangles "
+        f"in {units})",
+        markup=False,
+    )

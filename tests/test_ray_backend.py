@@ -1,0 +1,248 @@
+"""The Ray backend on a real local Ray cluster (2 CPUs): the same rows as serial, a killed worker
+retried, one-line errors for a missing or unreachable cluster, and a missing ray extra."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+ray = pytest.importorskip("ray")
+
+from typer.testing import CliRunner  # noqa: E402
+
+from roachevo.backends.ray_backend import RayBackend  # noqa: E402
+from roachevo.backends.registry import make_backend  # noqa: E402
+from roachevo.backends.serial import SerialBackend  # noqa: E402
+from roachevo.cli.app import app  # noqa: E402
+from roachevo.design.io import design_from_tip  # noqa: E402
+from roachevo.sim.evaluate import Evaluation  # noqa: E402
+from roachevo.spec.loader import load_spec  # noqa: E402
+from roachevo.spec.model import Spec  # noqa: E402
+from roachevo.store import RunDir  # noqa: E402
+
+from .conftest import ROOT  # noqa: E402
+
+pytestmark = pytest.mark.slow
+runner = CliRunner()
+QUICK = str(ROOT / "examples" / "quickstart.yaml")
+TINY = [
+    *("--set", "evolution.generations=2", "--set", "optimiser.population=4"),
+    *("--set", "optimiser.iterations=1", "--set", "episode.steps=200"),
+]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _ray_running_here() -> bool:
+    """Whether any Ray cluster runs on this machine ('auto' would find it)."""
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            if b"gcs_server" in cmdline.read_bytes():
+                return True
+        except OSError:
+            continue
+    return Path(tempfile.gettempdir(), "ray", "ray_current_cluster").exists()
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[dict[str, str]]:
+    """``ray start --head --num-cpus 2`` in its own process group and temp dir; torn down by
+    signalling that group (``ray stop`` would stop every Ray cluster on the machine)."""
+    port, client_port = _free_port(), _free_port()
+    temp_dir = tempfile.mkdtemp(prefix="rayt-", dir="/tmp")  # Ray's socket paths must be short
+    command = [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", "--num-cpus=2"]
+    command += [f"--port={port}", f"--ray-client-server-port={client_port}"]
+    command += ["--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp_dir}"]
+    head = subprocess.Popen(
+        command, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+    )
+    out, _ = head.communicate(timeout=120)
+    assert head.returncode == 0, out.decode(errors="replace")
+    try:
+        yield {"gcs": f"127.0.0.1:{port}", "client": f"ray://127.0.0.1:{client_port}"}
+    finally:
+        _kill_group(head.pid)
+
+
+def _kill_group(pgid: int) -> None:
+    """SIGTERM the cluster's processes, SIGKILL what is left after 3 s."""
+    for sig, wait in [(signal.SIGTERM, 3.0), (signal.SIGKILL, 5.0)]:
+        try:
+            os.killpg(pgid, sig)
+        except ProcessLookupError:
+            return
+        deadline = time.monotonic() + wait
+        while _alive_in_group(pgid) and time.monotonic() < deadline:
+            time.sleep(0.2)
+
+
+def _alive_in_group(pgid: int) -> bool:
+    """Whether a process of the group still runs (zombies, reaped by init later, do not)."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rpartition(")")[2].split()
+        except OSError:
+            continue
+        if fields[0] != "Z" and int(fields[2]) == pgid:
+            return True
+    return False
+
+
+def run_cli(*args: str) -> object:
+    result = runner.invoke(app, list(args))
+    assert "Traceback" not in result.output, result.output
+    return result
+
+
+def run_ray(runs_dir: Path, *args: str) -> object:
+    """``roachevo run`` of the tiny quickstart with backend ray and extra ``--set``/options."""
+    return run_cli(
+        "run", QUICK, "--runs-dir", str(runs_dir), *TINY, "--set", "evaluation.backend=ray", *args
+    )
+
+
+def rows(run_dir: Path) -> list[tuple]:
+    with RunDir.open(run_dir).database(readonly=True) as db:
+        return db.dump_rows()
+
+
+@pytest.fixture(scope="module")
+def serial_rows(tmp_path_factory: pytest.TempPathFactory) -> list[tuple]:
+    runs = tmp_path_factory.mktemp("serial")
+    result = run_cli("run", QUICK, "--runs-dir", str(runs), *TINY)
+    assert result.exit_code == 0, result.stderr
+    return rows(runs / "quickstart")
+
+
+def _spec(*overrides: str) -> Spec:
+    return load_spec(QUICK, overrides=list(overrides)).spec
+
+
+def _timeless(results: list[Evaluation]) -> list[Evaluation]:
+    return [dataclasses.replace(r, wall_time=0.0) for r in results]
+
+
+# -- errors (first: no cluster started yet) -----------------------------------------------------
+
+
+def test_missing_ray_extra_is_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now fails
+    monkeypatch.delitem(sys.modules, "roachevo.backends.ray_backend")
+    with pytest.raises(ValueError, match=r"needs the ray extra: pip install 'roachevo\[ray\]'"):
+        make_backend(_spec("evaluation.backend=ray"))
+
+
+@pytest.mark.parametrize("address", ["ray://127.0.0.1:{port}", "127.0.0.1:{port}"])
+def test_unreachable_cluster_is_one_line_error(address: str, tmp_path: Path) -> None:
+    address = address.format(port=_free_port())  # nothing listens there
+    start = time.monotonic()
+    result = run_ray(tmp_path, "--set", f"evaluation.address={address}")
+    assert time.monotonic() - start < 20
+    assert result.exit_code == 1
+    [line] = result.stderr.strip().splitlines()
+    assert line.startswith("error: evaluation.address") and "cannot reach" in line, line
+    assert not (tmp_path / "quickstart").exists()  # refused before the run directory is made
+    assert not ray.is_initialized()
+
+
+def test_auto_without_a_cluster_is_one_line_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    if _ray_running_here():
+        pytest.skip("a Ray cluster runs on this machine: 'auto' would find it")
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    result = run_ray(tmp_path, "--set", "evaluation.address=auto")
+    assert result.exit_code == 1
+    assert "no running Ray cluster" in result.stderr and "ray start --head" in result.stderr
+
+
+# -- whole runs: the same database as serial ----------------------------------------------------
+
+
+def test_run_on_a_cluster_equals_serial_row_for_row(
+    cluster: dict[str, str],
+    serial_rows: list[tuple],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("RAY_ADDRESS", cluster["gcs"])  # what 'auto' connects to
+    result = run_ray(tmp_path, "--set", "evaluation.address=auto")
+    assert result.exit_code == 0, result.stderr
+    assert "backend: ray" in (tmp_path / "quickstart" / "spec.yaml").read_text()
+    assert rows(tmp_path / "quickstart") == serial_rows
+    assert not ray.is_initialized()  # disconnected ...
+    with RayBackend(_spec("evaluation.backend=ray", "evaluation.address=auto")) as backend:
+        assert backend.workers == 2  # ... but the cluster still runs: one actor per CPU
+
+
+def test_run_on_a_local_instance_equals_serial_row_for_row(
+    cluster: dict[str, str],
+    serial_rows: list[tuple],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # address null starts a private instance, even with RAY_ADDRESS naming another cluster
+    monkeypatch.setenv("RAY_ADDRESS", cluster["gcs"])
+    result = run_ray(tmp_path, "--workers", "2")
+    assert result.exit_code == 0, result.stderr
+    assert rows(tmp_path / "quickstart") == serial_rows
+    assert not ray.is_initialized()
+
+
+# -- batches: Ray Client, a killed worker ------------------------------------------------------
+
+
+def test_ray_client_batch_equals_serial_in_order(cluster: dict[str, str]) -> None:
+    spec = _spec("evaluation.backend=ray", f"evaluation.address={cluster['client']}")
+    standard = design_from_tip(spec.robot.standard_tip)
+    designs = [standard, dataclasses.replace(standard, mass=0.004), standard]
+    seeds = [[1], [2, 3], [4]]
+    with RayBackend(spec, workers=2) as backend:
+        got = backend.evaluate(designs, seeds)
+        assert backend.evaluate([], []) == []
+    assert _timeless(got) == _timeless(SerialBackend(spec).evaluate(designs, seeds))
+    assert got[0] != got[2]  # different seeds: order matters
+
+
+def test_killed_worker_is_retried_with_identical_results(
+    cluster: dict[str, str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("RAY_ADDRESS", cluster["gcs"])
+    spec = _spec("evaluation.backend=ray", "evaluation.address=auto", "episode.steps=800")
+    standard = design_from_tip(spec.robot.standard_tip)
+    designs = [standard] * 6
+    seeds = [list(range(12 * i, 12 * i + 12)) for i in range(6)]  # ~1 s per design
+    expected = SerialBackend(spec).evaluate(designs, seeds)
+    with RayBackend(spec) as backend:
+        victim = backend.worker_pids()[0]
+        finished = threading.Event()
+        killed_mid_batch: list[bool] = []
+
+        def kill() -> None:
+            time.sleep(0.7)  # both workers are busy with their first design
+            killed_mid_batch.append(not finished.is_set())
+            os.kill(victim, signal.SIGKILL)
+
+        killer = threading.Thread(target=kill)
+        killer.start()
+        got = backend.evaluate(designs, seeds)
+        finished.set()
+        killer.join()
+        assert killed_mid_batch == [True]
+        assert _timeless(got) == _timeless(expected)
+        assert victim not in backend.worker_pids()  # the actor was restarted in a new process
