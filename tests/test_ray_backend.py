@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -68,15 +69,24 @@ def cluster() -> Iterator[dict[str, str]]:
     command = [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", "--num-cpus=2"]
     command += [f"--port={port}", f"--ray-client-server-port={client_port}"]
     command += ["--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp_dir}"]
+    # Ray enables token authentication when ~/.ray/auth_token exists (any local ray.init makes
+    # one); drivers then need RAY_AUTH_MODE=token for an explicit address. Keep the test
+    # cluster independent of that file.
+    env = {**os.environ, "RAY_AUTH_MODE": os.environ.get("RAY_AUTH_MODE", "disabled")}
     head = subprocess.Popen(
-        command, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+        command,
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
     )
-    out, _ = head.communicate(timeout=120)
-    assert head.returncode == 0, out.decode(errors="replace")
     try:
+        out, _ = head.communicate(timeout=120)
+        assert head.returncode == 0, out.decode(errors="replace")
         yield {"gcs": f"127.0.0.1:{port}", "client": f"ray://127.0.0.1:{client_port}"}
     finally:
         _kill_group(head.pid)
+        shutil.rmtree(temp_dir, ignore_errors=True)
 
 
 def _kill_group(pgid: int) -> None:
@@ -191,17 +201,18 @@ def test_run_on_a_cluster_equals_serial_row_for_row(
 
 
 def test_run_on_a_local_instance_equals_serial_row_for_row(
-    cluster: dict[str, str],
-    serial_rows: list[tuple],
-    tmp_path: Path,
-    monkeypatch: pytest.MonkeyPatch,
+    cluster: dict[str, str], serial_rows: list[tuple], tmp_path: Path
 ) -> None:
-    # address null starts a private instance, even with RAY_ADDRESS naming another cluster
-    monkeypatch.setenv("RAY_ADDRESS", cluster["gcs"])
-    result = run_ray(tmp_path, "--workers", "2")
-    assert result.exit_code == 0, result.stderr
+    # A fresh process, as a user runs it: a local instance switches its process to token
+    # authentication for good (Ray's default), which would break later connections here.
+    # address null starts a private instance, even with RAY_ADDRESS naming another cluster.
+    env = {**os.environ, "RAY_ADDRESS": cluster["gcs"]}
+    command = [sys.executable, "-m", "roachevo", "run", QUICK, "--runs-dir", str(tmp_path)]
+    command += [*TINY, "--set", "evaluation.backend=ray", "--workers", "2"]
+    done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
     assert rows(tmp_path / "quickstart") == serial_rows
-    assert not ray.is_initialized()
 
 
 # -- batches: Ray Client, a killed worker ------------------------------------------------------
@@ -220,7 +231,7 @@ def test_ray_client_batch_equals_serial_in_order(cluster: dict[str, str]) -> Non
 
 
 def test_killed_worker_is_retried_with_identical_results(
-    cluster: dict[str, str], monkeypatch: pytest.MonkeyPatch
+    cluster: dict[str, str], monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     monkeypatch.setenv("RAY_ADDRESS", cluster["gcs"])
     spec = _spec("evaluation.backend=ray", "evaluation.address=auto", "episode.steps=800")
@@ -234,7 +245,7 @@ def test_killed_worker_is_retried_with_identical_results(
         killed_mid_batch: list[bool] = []
 
         def kill() -> None:
-            time.sleep(0.7)  # both workers are busy with their first design
+            time.sleep(0.4)  # both workers are busy with their first design (>= 0.4 s each)
             killed_mid_batch.append(not finished.is_set())
             os.kill(victim, signal.SIGKILL)
 
@@ -246,3 +257,24 @@ def test_killed_worker_is_retried_with_identical_results(
         assert killed_mid_batch == [True]
         assert _timeless(got) == _timeless(expected)
         assert victim not in backend.worker_pids()  # the actor was restarted in a new process
+    # Ray's notice of the death goes to stderr: stdout stays clean for `run --json`
+    seen = ""
+    deadline = time.monotonic() + 10
+    while "died" not in seen and time.monotonic() < deadline:
+        out, err = capsys.readouterr()
+        assert "(raylet)" not in out, out
+        seen += err
+        time.sleep(0.2)
+    assert "(raylet)" in seen and "died" in seen
+
+
+def test_workers_on_another_roachevo_version_are_refused(
+    cluster: dict[str, str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import roachevo
+
+    monkeypatch.setenv("RAY_ADDRESS", cluster["gcs"])
+    monkeypatch.setattr(roachevo, "__version__", "0.0.0-driver")  # workers import the real one
+    with pytest.raises(RuntimeError, match="install the same version on every node"):
+        RayBackend(_spec("evaluation.backend=ray", "evaluation.address=auto"))
+    assert not ray.is_initialized()  # the failed start disconnected again

@@ -14,8 +14,8 @@ are in order and equal the serial backend's: an evaluation depends only on (desi
 
 An actor whose process dies (killed, out of memory, node lost) is restarted and its unfinished
 evaluations retried (``max_restarts``, ``max_task_retries``); a design that kills its worker
-``TASK_RETRIES + 1`` times fails the batch with a ``RuntimeError``. An unreachable address is
-refused within about ``CONNECT_TIMEOUT_S`` seconds with a one-line ``RuntimeError``.
+``TASK_RETRIES + 1`` times fails the batch with a ``RuntimeError``. An address where nothing
+listens is refused within ``CONNECT_TIMEOUT_S`` seconds with a one-line ``RuntimeError``.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 import socket
 import warnings
 from collections.abc import Sequence
@@ -44,6 +45,8 @@ TASK_RETRIES = 2  # re-runs of an evaluation whose worker process died
 IN_FLIGHT = 2  # evaluations queued per actor: hides the round trip behind the running one
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "MUJOCO_GL": "egl"}  # workers simulate, never render
 RAY_LOGGING = logging.ERROR  # Ray's INFO/WARNING start-up chatter stays off the terminal
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+_EXCEPTION_LINE = re.compile(r"^[A-Za-z_][\w.]*(Error|Exception): ")
 
 
 class _Worker:
@@ -96,12 +99,12 @@ class RayBackend(Backend):
         except ray.exceptions.GetTimeoutError:
             cpus = int(ray.cluster_resources().get("CPU", 0))
             raise RuntimeError(
-                f"only some of {self.workers} Ray workers started within {STARTUP_TIMEOUT_S:.0f} s"
+                f"not all {self.workers} Ray workers started within {STARTUP_TIMEOUT_S:.0f} s"
                 f" (the cluster has {cpus} CPUs); lower evaluation.workers or add nodes"
             ) from None
         except ray.exceptions.RayActorError as exc:
             raise RuntimeError(
-                f"Ray workers could not start the evaluator ({_first_line(exc)}); "
+                f"Ray workers could not start the evaluator ({_cause(exc)}); "
                 f"is roachevo {roachevo.__version__} installed on every node?"
             ) from None
         versions = {version for _, version in infos}
@@ -170,8 +173,8 @@ class RayBackend(Backend):
 
 def _connect(address: str | None, workers: int | None) -> None:
     """``ray.init`` for ``address``: a new local instance when ``None``, else a cluster."""
+    _notices_on_stderr()
     if address is None:
-        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
         ray.init(
             address="local",  # never a cluster named by RAY_ADDRESS
             num_cpus=workers,
@@ -186,11 +189,46 @@ def _connect(address: str | None, workers: int | None) -> None:
             warnings.simplefilter("ignore", UserWarning)
             ray.init(address=address, logging_level=RAY_LOGGING, log_to_driver=False)
     except ConnectionError as exc:
-        found = "no running Ray cluster on this machine" if address == "auto" else _first_line(exc)
-        raise RuntimeError(
-            f"evaluation.address {address!r}: {found}; start one with `ray start --head`, "
+        raise RuntimeError(f"evaluation.address {address!r}: {_connection_hint(exc)}") from None
+
+
+def _notices_on_stderr() -> None:
+    """Send Ray's driver notices (a worker died, a task is retried) to stderr.
+
+    Ray prints them on stdout, which would corrupt ``roachevo run --json``; with
+    ``log_to_driver=False`` only its error listener uses this printer (a private function of
+    Ray's: left alone where it does not exist). Installed once per process.
+    """
+    try:
+        from ray._private import worker as ray_worker
+    except ImportError:
+        return
+    original = getattr(ray_worker, "print_to_stdstream", None)
+    if original is None or getattr(original, "__name__", "") == "_to_stderr":
+        return
+
+    def _to_stderr(data: dict[str, Any], ignore_prefix: bool) -> None:
+        original({**data, "is_err": True}, ignore_prefix)
+
+    ray_worker.print_to_stdstream = _to_stderr
+
+
+def _connection_hint(exc: ConnectionError) -> str:
+    """Ray's reason, and what to do about it, on one line."""
+    reason = _first_line(exc)
+    if reason.startswith("Could not find any running Ray instance"):
+        return (
+            "no running Ray cluster on this machine; start one with `ray start --head`, "
             "or give its address (RAY_ADDRESS, 'ray://head:10001')"
-        ) from None
+        )
+    if os.environ.get("RAY_AUTH_MODE") is None:
+        # Ray 2.60 starts clusters with token authentication when ~/.ray/auth_token exists,
+        # but sends the token to an explicitly named address only when told to
+        reason += (
+            "; if the cluster uses token authentication, set RAY_AUTH_MODE=token "
+            "(with its token in ~/.ray/auth_token or RAY_AUTH_TOKEN)"
+        )
+    return reason
 
 
 def _check_reachable(address: str) -> None:
@@ -231,5 +269,12 @@ def _dial_target(address: str) -> str | None:
 
 
 def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip()
+    text = _ANSI.sub("", str(exc)).strip()
     return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _cause(exc: BaseException) -> str:
+    """The innermost ``SomeError: message`` line of a Ray error, else its first line."""
+    lines = _ANSI.sub("", str(exc)).splitlines()
+    causes = [line.strip() for line in lines if _EXCEPTION_LINE.match(line.strip())]
+    return causes[-1] if causes else _first_line(exc)
