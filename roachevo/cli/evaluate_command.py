@@ -14,15 +14,6 @@ from roachevo.cli.spec_commands import JsonOption, SetOption
 from roachevo.spec.errors import SpecError
 from roachevo.spec.loader import load_spec
 
-UNITS = {
-    "deviation": "m",
-    "normalized_deviation": "-",
-    "cost_of_transport": "-",
-    "cross_track_error": "m",
-    "progress": "m",
-    "distance": "m",
-    "energy": "J",
-}
 SOURCES = {
     "deviation": "Eq. 3.1",
     "normalized_deviation": "Eq. 3.3",
@@ -130,9 +121,11 @@ def _table(columns: dict[str, dict[str, Any]], title: str) -> Table:
         margins = ", ".join(f"{d['constraints'][key + '_margin']:+.4f}" for d in data)
         table.add_row(label, *values, "-", f"margin {margins}")
     table.add_row("feasible", *[str(d["feasible"]) for d in data], "", "constraints")
-    for name in UNITS:
+    from roachevo.sim.metrics import METRIC_UNITS
+
+    for name, unit in METRIC_UNITS.items():
         values = [_num(d["metrics"].get(name)) for d in data]
-        table.add_row(name, *values, UNITS[name], SOURCES[name])
+        table.add_row(name, *values, unit, SOURCES[name])
     values = [_num(d["objective"]) for d in data]
     table.add_row("objective", *values, "-", "weighted sum (spec objective)", style="bold")
     return table

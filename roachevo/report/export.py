@@ -27,6 +27,7 @@ from roachevo import __version__
 from roachevo.design.constraints import check
 from roachevo.design.record import Design
 from roachevo.report.stl import write_tip_stl
+from roachevo.sim.metrics import METRIC_UNITS
 from roachevo.spec.model import Spec
 from roachevo.spec.yamlio import dump
 from roachevo.store import EvaluationRow, RunDir
@@ -47,15 +48,6 @@ DESIGN_NOTES = {
     "mass": "kg, each redesigned tip",
     "spring_constant": "N m/rad, stiffness of each compliant hinge",
     "joints": "compliant hinges per redesigned leg (0 = rigid tip)",
-}
-METRIC_UNITS = {
-    "deviation": "m",
-    "normalized_deviation": "-",
-    "cost_of_transport": "-",
-    "cross_track_error": "m",
-    "progress": "m",
-    "distance": "m",
-    "energy": "J",
 }
 _ELEVATION = "@ROACHEVO_ELEVATION@"
 FloatVec = NDArray[np.float64]

@@ -65,6 +65,17 @@ METRIC_NAMES: tuple[str, ...] = (
 )
 """Metrics an :func:`objective` may weight; lower is better for each."""
 
+# Unit of every scalar of EpisodeMetrics.as_dict(), for tables and exported files.
+METRIC_UNITS: dict[str, str] = {
+    "deviation": "m",
+    "normalized_deviation": "-",
+    "cost_of_transport": "-",
+    "cross_track_error": "m",
+    "progress": "m",
+    "distance": "m",
+    "energy": "J",
+}
+
 THESIS_OBJECTIVE_TERMS: tuple[tuple[str, float], ...] = (
     ("cost_of_transport", 0.025),
     ("deviation", 1.0),
