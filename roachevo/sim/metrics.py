@@ -153,7 +153,7 @@ def _check_params(total_mass: float, d_min: float) -> tuple[float, float]:
     return total_mass, d_min
 
 
-def _finalize(
+def _scalars(
     deviation: float,
     energy: float,
     abs_lateral_sum: float,
@@ -161,22 +161,28 @@ def _finalize(
     distance: float,
     total_mass: float,
     d_min: float,
-    trajectory: FloatArray | Sequence[tuple[float, float, float]],
-) -> EpisodeMetrics:
-    """Turn episode totals into :class:`EpisodeMetrics` (shared by both implementations)."""
+) -> dict[str, float]:
+    """Episode totals -> the scalar metrics (shared by both implementations)."""
     if n_steps < 1:
         raise ValueError("an episode needs at least one control step (T >= 1)")
     d_eff = max(distance, d_min)
-    metrics = EpisodeMetrics(
-        deviation=deviation,
-        cost_of_transport=energy / (total_mass * GRAVITY * d_eff),
-        normalized_deviation=deviation / d_eff,
-        cross_track_error=abs_lateral_sum / n_steps,
-        progress=-distance,
-        distance=distance,
-        energy=energy,
-        trajectory=np.asarray(trajectory, dtype=np.float64),
-    )
+    return {
+        "deviation": deviation,
+        "cost_of_transport": energy / (total_mass * GRAVITY * d_eff),
+        "normalized_deviation": deviation / d_eff,
+        "cross_track_error": abs_lateral_sum / n_steps,
+        "progress": -distance,
+        "distance": distance,
+        "energy": energy,
+    }
+
+
+def _finalize(
+    totals: dict[str, float],
+    trajectory: FloatArray | Sequence[tuple[float, float, float]],
+) -> EpisodeMetrics:
+    """Turn the scalar metrics and the trajectory into :class:`EpisodeMetrics`."""
+    metrics = EpisodeMetrics(**totals, trajectory=np.asarray(trajectory, dtype=np.float64))
     for name in ("deviation", "energy", "distance", *METRIC_NAMES):  # root causes first
         if not math.isfinite(getattr(metrics, name)):  # finite inputs, overflowing sums
             raise NonFiniteMetricError(name, "overflow in the episode totals")
@@ -245,16 +251,8 @@ def compute_metrics(
         energy = float(np.cumsum(step_energy)[-1])
         abs_lateral_sum = float(np.cumsum(np.abs(y[1:]))[-1])
         distance = float(s_arr[-1] - s_arr[0])
-    return _finalize(
-        deviation=deviation,
-        energy=energy,
-        abs_lateral_sum=abs_lateral_sum,
-        n_steps=n - 1,
-        distance=distance,
-        total_mass=total_mass,
-        d_min=d_min,
-        trajectory=traj,
-    )
+    totals = _scalars(deviation, energy, abs_lateral_sum, n - 1, distance, total_mass, d_min)
+    return _finalize(totals, traj)
 
 
 def _check_finite(named: Sequence[tuple[str, Sequence[float]]]) -> None:
@@ -383,9 +381,14 @@ class MetricAccumulator:
 
     def result(self) -> EpisodeMetrics:
         """Metrics of the episode so far (needs :meth:`reset` and at least one step)."""
+        return _finalize(self.scalars(), self._trajectory)
+
+    def scalars(self) -> dict[str, float]:
+        """The scalar metrics so far, without building the trajectory array (cheap enough to
+        call every step, e.g. for a per-step reward)."""
         if self._prev_angles is None:
             raise RuntimeError("MetricAccumulator.result() called before reset()")
-        return _finalize(
+        return _scalars(
             deviation=self._deviation,
             energy=self._energy,
             abs_lateral_sum=self._abs_lateral,
@@ -393,7 +396,6 @@ class MetricAccumulator:
             distance=self._s - self._s0,
             total_mass=self._mass,
             d_min=self._d_min,
-            trajectory=self._trajectory,
         )
 
 

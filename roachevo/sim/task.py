@@ -75,7 +75,7 @@ class FollowPath(control.Task):
         """Accumulate the metrics; the reward is minus this step's objective increment."""
         s, lateral, height, com, hips = self._frame(physics)
         self._acc.step(s, lateral, height, com, hips, physics.data.actuator_force.tolist())
-        current = objective(self._acc.result(), self.scenario.objective_terms)
+        current = objective(self._acc.scalars(), self.scenario.objective_terms)
         self._reward = self._last_objective - current
         self._last_objective = current
         self.failure = check_state(physics.model.ptr, physics.data.ptr)
