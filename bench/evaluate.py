@@ -8,10 +8,13 @@ measures (model compilation included everywhere):
 - ``dm_control``: a plain ``dm_control`` ``env.step`` loop with the Python steering controller;
 - ``roachevo``: ``roachevo.sim.evaluate.evaluate_design`` (closed loop, metrics included).
 
-It prints the rates and the ratios roachevo / C floor (goal >= 0.7) and roachevo / dm-control
-(goal >= 3). Run from the repository root::
+It prints the rates, the ratios roachevo / C floor (goal >= 0.7) and roachevo / dm-control
+(goal >= 3), and the ceiling of the latter: C floor / dm-control, the ratio an evaluator with
+no Python at all in its loop would reach on the same physics. ``--substeps N`` overrides the
+examples' physics steps per 3 ms control step (default: the spec's, 3 x 1 ms). Run from the
+repository root::
 
-    python bench/evaluate.py [--designs 6] [--repeats 2]
+    python bench/evaluate.py [--designs 6] [--repeats 2] [--substeps 1]
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = {"flat": "flat-straight.yaml", "hills": "hilly-straight.yaml"}
 METHODS = ("c_floor", "dm_control", "roachevo")
+SUBSTEPS_ENV = "ROACHEVO_BENCH_SUBSTEPS"  # passes --substeps to the spawned workers
 
 
 @functools.cache
@@ -37,7 +41,11 @@ def _scenario(kind: str):
     from roachevo.sim.episode import Scenario
     from roachevo.spec.loader import load_spec
 
-    return Scenario.from_spec(load_spec(ROOT / "examples" / SCENARIOS[kind]).spec)
+    spec = load_spec(ROOT / "examples" / SCENARIOS[kind]).spec
+    if os.environ.get(SUBSTEPS_ENV):
+        episode = spec.episode.model_copy(update={"substeps": int(os.environ[SUBSTEPS_ENV])})
+        spec = spec.model_copy(update={"episode": episode})
+    return Scenario.from_spec(spec)
 
 
 @functools.cache
@@ -145,16 +153,24 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=6, help="designs per scenario")
     parser.add_argument("--repeats", type=int, default=3, help="best of N timings")
+    parser.add_argument("--substeps", type=int, help="physics steps per control step")
     args = parser.parse_args()
+    if args.substeps is not None:
+        os.environ[SUBSTEPS_ENV] = str(args.substeps)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MUJOCO_GL", "egl")
     sys.path.insert(0, str(ROOT))
     ctx = multiprocessing.get_context("spawn")
+    n = args.designs
+    sc = _scenario("flat")
+    print(
+        f"physics step {sc.physics_timestep * 1e3:g} ms x {sc.substeps} per "
+        f"{sc.control_timestep * 1e3:g} ms control step; {n} designs per scenario"
+    )
     print(
         f"{'scenario':8} {'workers':>7} {'c_floor':>9} {'dm_control':>10} {'roachevo':>9} "
-        f"{'vs C floor':>10} {'vs dm_control':>13}   [episodes/s]"
+        f"{'vs C floor':>10} {'vs dm_control':>13} {'ceiling':>8}   [episodes/s]"
     )
-    n = args.designs
     _prepare(n)
     with ctx.Pool(2, initializer=_prepare, initargs=(n,)) as pool:
         for kind in SCENARIOS:
@@ -166,7 +182,8 @@ def main() -> int:
                 print(
                     f"{kind:8} {workers:>7} {rates['c_floor']:>9.1f} {rates['dm_control']:>10.1f} "
                     f"{rates['roachevo']:>9.1f} {rates['roachevo'] / rates['c_floor']:>10.2f}x "
-                    f"{rates['roachevo'] / rates['dm_control']:>12.2f}x"
+                    f"{rates['roachevo'] / rates['dm_control']:>12.2f}x "
+                    f"{rates['c_floor'] / rates['dm_control']:>7.2f}x"
                 )
     return 0
 
