@@ -38,7 +38,7 @@ def main() -> int:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     ctx = multiprocessing.get_context("spawn")
     floor._prepare(args.designs)
-    with ctx.Pool(2, initializer=floor._prepare, initargs=(args.designs,)) as pool:
+    with floor.start_pool(ctx, args.designs) as pool:
         rates = {
             kind: max(floor.measure("c_floor", kind, args.designs, 2, pool) for _ in range(3))
             for kind in SPECS

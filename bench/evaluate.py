@@ -128,13 +128,26 @@ def _job(args: tuple) -> float:
     return _run_roachevo(kind, design)
 
 
-def _prepare(n: int) -> None:
-    """Pool initializer: build every scenario, design and control sequence before timing."""
+def _prepare(n: int, barrier=None) -> None:
+    """Pool initializer: build every scenario, design and control sequence, and run each
+    method once (first calls pay one-off costs), before any timing. With a ``barrier``, wait
+    there until every worker is ready, so that no timing includes a worker's start-up."""
     import roachevo.sim.task  # noqa: F401  (dm_control import, outside the timing)
 
     for kind in SCENARIOS:
         for index in range(n):
             _controls(kind, n, index)
+        for method in METHODS:
+            _job((method, kind, n, 0))
+    if barrier is not None:
+        barrier.wait()
+
+
+def start_pool(ctx, n: int):
+    """A 2-worker pool whose workers have all run :func:`_prepare` when this returns."""
+    pool = ctx.Pool(2, initializer=_prepare, initargs=(n, ctx.Barrier(2)))
+    pool.map(abs, [0, 0])  # returns once a worker is past the barrier, so both are
+    return pool
 
 
 def measure(method: str, kind: str, n: int, workers: int, pool) -> float:
@@ -172,7 +185,7 @@ def main() -> int:
         f"{'vs C floor':>10} {'vs dm_control':>13} {'ceiling':>8}   [episodes/s]"
     )
     _prepare(n)
-    with ctx.Pool(2, initializer=_prepare, initargs=(n,)) as pool:
+    with start_pool(ctx, n) as pool:
         for kind in SCENARIOS:
             for workers in (1, 2):
                 rates = dict.fromkeys(METHODS, 0.0)

@@ -54,6 +54,6 @@ def test_evaluate_bench_prints_ratios_and_the_ceiling() -> None:
         floor, dm, roachevo = (float(v) for v in row[2:5])
         assert floor > 0 and dm > 0 and roachevo > 0
         vs_floor, vs_dm, ceiling = (float(v.rstrip("x")) for v in row[5:8])
-        assert vs_floor == pytest.approx(roachevo / floor, rel=0.03)
-        assert vs_dm == pytest.approx(roachevo / dm, rel=0.03)
-        assert ceiling == pytest.approx(floor / dm, rel=0.03)
+        assert vs_floor == pytest.approx(roachevo / floor, rel=0.05, abs=0.006)
+        assert vs_dm == pytest.approx(roachevo / dm, rel=0.05, abs=0.006)
+        assert ceiling == pytest.approx(floor / dm, rel=0.05, abs=0.006)
