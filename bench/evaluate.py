@@ -36,16 +36,23 @@ METHODS = ("c_floor", "dm_control", "roachevo")
 SUBSTEPS_ENV = "ROACHEVO_BENCH_SUBSTEPS"  # passes --substeps to the spawned workers
 
 
-@functools.cache
-def _scenario(kind: str):
+def load_scenario(example: str, substeps: int | None = None):
+    """The scenario of ``examples/<example>``, with ``substeps`` physics steps per control
+    step instead of the spec's if given."""
     from roachevo.sim.episode import Scenario
     from roachevo.spec.loader import load_spec
 
-    spec = load_spec(ROOT / "examples" / SCENARIOS[kind]).spec
-    if os.environ.get(SUBSTEPS_ENV):
-        episode = spec.episode.model_copy(update={"substeps": int(os.environ[SUBSTEPS_ENV])})
+    spec = load_spec(ROOT / "examples" / example).spec
+    if substeps is not None:
+        episode = spec.episode.model_copy(update={"substeps": substeps})
         spec = spec.model_copy(update={"episode": episode})
     return Scenario.from_spec(spec)
+
+
+@functools.cache
+def _scenario(kind: str):
+    substeps = os.environ.get(SUBSTEPS_ENV)
+    return load_scenario(SCENARIOS[kind], int(substeps) if substeps else None)
 
 
 @functools.cache

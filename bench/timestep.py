@@ -30,22 +30,15 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "bench")]
+
+from evaluate import load_scenario  # noqa: E402
 
 
-def _scenario(name: str, substeps: int):
-    from roachevo.sim.episode import Scenario
-    from roachevo.spec.loader import load_spec
-
-    spec = load_spec(ROOT / "examples" / f"{name}.yaml").spec
-    episode = spec.episode.model_copy(update={"substeps": substeps})
-    return Scenario.from_spec(spec.model_copy(update={"episode": episode}))
-
-
-def _designs(name: str, n: int) -> list:
+def _designs(spec, n: int) -> list:
     from roachevo.design.constraints import sample_feasible
     from roachevo.design.genome import DesignSpace, design_from_tip
 
-    spec = _scenario(name, 1).spec
     space = DesignSpace(spec.design_space)
     rng = np.random.default_rng(0)
     extra = [space.decode(sample_feasible(space, spec, rng)) for _ in range(n - 1)]
@@ -72,12 +65,12 @@ def _top(values: np.ndarray, k: int = 5) -> set[int]:
 def study(name: str, n: int, substeps: list[int]) -> None:
     from roachevo.sim.episode import run_episode
 
-    designs = _designs(name, n)
+    scenarios = {sub: load_scenario(f"{name}.yaml", sub) for sub in substeps}
+    first = scenarios[substeps[0]]
+    dt, duration = first.control_timestep, first.steps * first.control_timestep  # [s]
+    designs = _designs(first.spec, n)
     objective, cost, standard = {}, {}, {}
-    base = _scenario(name, 1)
-    dt, duration = base.control_timestep, base.steps * base.control_timestep  # [s]
-    for sub in substeps:
-        sc = _scenario(name, sub)
+    for sub, sc in scenarios.items():
         start = time.perf_counter()
         results = [run_episode(sc, d, 0) for d in designs]
         cost[sub] = (time.perf_counter() - start) / n * 1e3
@@ -117,7 +110,6 @@ def main() -> int:
     parser.add_argument("--substeps", type=int, nargs="+", default=[1, 2, 3, 6, 12])
     parser.add_argument("--spec", nargs="+", default=["flat-straight", "hilly-straight"])
     args = parser.parse_args()
-    sys.path.insert(0, str(ROOT))
     for name in args.spec:
         study(name, args.designs, sorted(args.substeps))
     return 0

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from roachevo.store import RunDir
+
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.yaml"))
 
@@ -23,3 +25,9 @@ def write(tmp_path: Path):
         return path
 
     return _write
+
+
+def run_rows(run_dir: Path) -> list[tuple]:
+    """Every row of a run's database (checksums included), for row-for-row comparisons."""
+    with RunDir.open(run_dir).database(readonly=True) as db:
+        return db.dump_rows()

@@ -20,17 +20,12 @@ from typer.testing import CliRunner
 from roachevo.cli.app import app
 from roachevo.store import RunDir
 
-from .conftest import ROOT
+from .conftest import ROOT, run_rows
 from .crashtest import SMALL, crash_test
 
 pytestmark = pytest.mark.slow
 runner = CliRunner()
 QUICK = str(ROOT / "examples" / "quickstart.yaml")
-
-
-def rows(run_dir: Path) -> list[tuple]:
-    with RunDir.open(run_dir).database(readonly=True) as db:
-        return db.dump_rows()
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +114,7 @@ def test_disk_full_is_a_clear_error_and_resume_works_after(
         assert loaded is not None and loaded[0] >= 1  # the previous checkpoint still loads
     result = runner.invoke(app, ["resume", str(run_dir)])
     assert result.exit_code == 0, result.output
-    assert rows(run_dir) == rows(reference)
+    assert run_rows(run_dir) == run_rows(reference)
 
 
 def _copy(reference: Path, tmp_path: Path) -> Path:
@@ -230,7 +225,7 @@ def test_two_runs_into_one_runs_directory_at_once(tmp_path: Path) -> None:
     assert seen > 0
     left, right = (json.loads(o[0]) for o in outs)
     assert left["status"] == right["status"] == "finished"
-    assert rows(tmp_path / "left") == rows(tmp_path / "right")  # same spec, same seed
+    assert run_rows(tmp_path / "left") == run_rows(tmp_path / "right")  # same spec, same seed
 
 
 def test_disk_errors_other_than_full_are_named(tmp_path: Path, monkeypatch) -> None:

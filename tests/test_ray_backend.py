@@ -30,9 +30,8 @@ from roachevo.design.io import design_from_tip  # noqa: E402
 from roachevo.sim.evaluate import Evaluation  # noqa: E402
 from roachevo.spec.loader import load_spec  # noqa: E402
 from roachevo.spec.model import Spec  # noqa: E402
-from roachevo.store import RunDir  # noqa: E402
 
-from .conftest import ROOT  # noqa: E402
+from .conftest import ROOT, run_rows  # noqa: E402
 
 pytestmark = pytest.mark.slow
 runner = CliRunner()
@@ -126,17 +125,12 @@ def run_ray(runs_dir: Path, *args: str) -> object:
     )
 
 
-def rows(run_dir: Path) -> list[tuple]:
-    with RunDir.open(run_dir).database(readonly=True) as db:
-        return db.dump_rows()
-
-
 @pytest.fixture(scope="module")
 def serial_rows(tmp_path_factory: pytest.TempPathFactory) -> list[tuple]:
     runs = tmp_path_factory.mktemp("serial")
     result = run_cli("run", QUICK, "--runs-dir", str(runs), *TINY)
     assert result.exit_code == 0, result.stderr
-    return rows(runs / "quickstart")
+    return run_rows(runs / "quickstart")
 
 
 def _spec(*overrides: str) -> Spec:
@@ -194,7 +188,7 @@ def test_run_on_a_cluster_equals_serial_row_for_row(
     result = run_ray(tmp_path, "--set", "evaluation.address=auto")
     assert result.exit_code == 0, result.stderr
     assert "backend: ray" in (tmp_path / "quickstart" / "spec.yaml").read_text()
-    assert rows(tmp_path / "quickstart") == serial_rows
+    assert run_rows(tmp_path / "quickstart") == serial_rows
     assert not ray.is_initialized()  # disconnected ...
     with RayBackend(_spec("evaluation.backend=ray", "evaluation.address=auto")) as backend:
         assert backend.workers == 2  # ... but the cluster still runs: one actor per CPU
@@ -212,7 +206,7 @@ def test_run_on_a_local_instance_equals_serial_row_for_row(
     done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr
-    assert rows(tmp_path / "quickstart") == serial_rows
+    assert run_rows(tmp_path / "quickstart") == serial_rows
 
 
 # -- batches: Ray Client, a killed worker ------------------------------------------------------

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from roachevo.cli.app import app
 from roachevo.store import RunDir
 
-from .conftest import ROOT
+from .conftest import ROOT, run_rows
 
 pytestmark = pytest.mark.slow
 runner = CliRunner()
@@ -38,11 +38,6 @@ def run_cli(*args: str) -> object:
     result = runner.invoke(app, list(args))
     assert "Traceback" not in result.output, result.output
     return result
-
-
-def rows(run_dir: Path) -> list[tuple]:
-    with RunDir.open(run_dir).database(readonly=True) as db:
-        return db.dump_rows()
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +75,7 @@ def test_run_end_to_end_and_show(reference: Path) -> None:
 def test_same_spec_and_seed_give_identical_databases(reference: Path, tmp_path: Path) -> None:
     result = run_cli("run", QUICK, "--runs-dir", str(tmp_path), *SMALL)
     assert result.exit_code == 0, result.stderr
-    assert rows(tmp_path / "quickstart") == rows(reference)
+    assert run_rows(tmp_path / "quickstart") == run_rows(reference)
 
 
 def test_process_backend_with_two_workers_matches_serial(reference: Path, tmp_path: Path) -> None:
@@ -96,7 +91,7 @@ def test_process_backend_with_two_workers_matches_serial(reference: Path, tmp_pa
         "2",
     )
     assert result.exit_code == 0, result.stderr
-    serial, process = rows(reference), rows(tmp_path / "quickstart")
+    serial, process = run_rows(reference), run_rows(tmp_path / "quickstart")
     # the spec differs only in its backend, not in any stored evaluation
     assert process == serial
 
@@ -104,7 +99,7 @@ def test_process_backend_with_two_workers_matches_serial(reference: Path, tmp_pa
 def test_a_different_seed_gives_a_different_run(reference: Path, tmp_path: Path) -> None:
     result = run_cli("run", QUICK, "--runs-dir", str(tmp_path), *SMALL, "--seed", "1")
     assert result.exit_code == 0
-    assert rows(tmp_path / "quickstart") != rows(reference)
+    assert run_rows(tmp_path / "quickstart") != run_rows(reference)
 
 
 def test_existing_run_dir_is_refused(reference: Path) -> None:
@@ -118,7 +113,7 @@ def test_resume_extends_a_finished_run(reference: Path, tmp_path: Path) -> None:
     assert run_cli("run", QUICK, "--runs-dir", str(tmp_path), *short).exit_code == 0
     result = run_cli("resume", str(tmp_path / "quickstart"), "--generations", "4")
     assert result.exit_code == 0, result.stderr
-    assert rows(tmp_path / "quickstart") == rows(reference)
+    assert run_rows(tmp_path / "quickstart") == run_rows(reference)
     refused = run_cli("resume", str(tmp_path / "quickstart"), "--generations", "3")
     assert refused.exit_code == 2 and "at least 4" in refused.stderr
 
@@ -202,7 +197,7 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(
     assert json.loads(run_cli("show", str(run_dir), "--json").stdout)["status"] == "interrupted"
     result = run_cli("resume", str(run_dir))
     assert result.exit_code == 0, result.stderr
-    assert rows(run_dir) == rows(reference)
+    assert run_rows(run_dir) == run_rows(reference)
 
 
 def test_ctrl_c_stops_cleanly_and_says_how_to_resume(reference: Path, tmp_path: Path) -> None:
@@ -228,7 +223,7 @@ def test_ctrl_c_stops_cleanly_and_says_how_to_resume(reference: Path, tmp_path: 
     assert "Traceback" not in stderr
     assert json.loads((run_dir / "manifest.json").read_text())["status"] == "interrupted"
     assert run_cli("resume", str(run_dir)).exit_code == 0
-    assert rows(run_dir) == rows(reference)
+    assert run_rows(run_dir) == run_rows(reference)
 
 
 def test_a_second_process_on_the_same_run_is_refused(reference: Path, tmp_path: Path) -> None:
