@@ -17,6 +17,18 @@ MUTATION = 2  # (MUTATION, generation)
 INITIAL = 3  # (INITIAL,)
 RESAMPLE = 4  # (RESAMPLE, generation, iteration)
 STANDALONE = 5  # (STANDALONE, episode): `roachevo evaluate`
+VALIDATION = 6  # (VALIDATION, episode): held-out validation, disjoint from the search's
+
+SEED_SCHEME = 2
+"""Version of how a run's episode seeds are derived, stored in every run's manifest.
+
+1 (roachevo 0.1): episode e of candidate c in iteration i of generation g has
+``(EVALUATION, g, i, c, e)``; the standard design uses ``i = iterations``, the initial design
+``i = iterations + 1``. 2: each episode seed also draws the episode's conditions (spawn key 0 of
+the seed) and start-pose noise (spawn key 1); under common random numbers
+(``evaluation.common_conditions``) every candidate of an iteration uses candidate 0's seeds
+``(EVALUATION, g, i, 0, e)``, and the standard and initial designs those of iteration 0;
+without them the seeds are scheme 1's. Validation episodes use ``(VALIDATION, e)``."""
 
 
 def derive_seed(root: int, *path: int) -> int:

@@ -16,8 +16,8 @@ from concurrent.futures.process import BrokenProcessPool
 
 from roachevo.backends.base import Backend
 from roachevo.design.record import Design
-from roachevo.sim.episode import Scenario
-from roachevo.sim.evaluate import Evaluation, evaluate_design
+from roachevo.sim.episode import EpisodeResult, Scenario, run_episode
+from roachevo.sim.evaluate import EpisodeJob, slim
 from roachevo.spec.model import Spec
 
 _SCENARIO: Scenario | None = None
@@ -30,17 +30,9 @@ def _init_worker(spec_json: str) -> None:
     _SCENARIO = Scenario.from_spec(Spec.model_validate_json(spec_json))
 
 
-def _work(design: Design, seeds: tuple[int, ...]) -> Evaluation:
+def _work(design: Design, seed: int) -> EpisodeResult:
     assert _SCENARIO is not None, "worker not initialised"
-    result = evaluate_design(_SCENARIO, design, seeds)
-    return _slim(result)
-
-
-def _slim(result: Evaluation) -> Evaluation:
-    """Drop per-episode trajectories before sending a result back (they are not stored)."""
-    from dataclasses import replace
-
-    return replace(result, episodes=())
+    return slim(run_episode(_SCENARIO, design, seed))
 
 
 class ProcessBackend(Backend):
@@ -65,18 +57,12 @@ class ProcessBackend(Backend):
             )
         return self._pool
 
-    def evaluate(
-        self, designs: Sequence[Design], seeds: Sequence[Sequence[int]]
-    ) -> list[Evaluation]:
-        """Evaluate the batch on the pool; retry on a worker crash, up to MAX_RETRIES times."""
-        if len(designs) != len(seeds):
-            raise ValueError(f"{len(designs)} designs but {len(seeds)} seed lists")
+    def run_episodes(self, jobs: Sequence[EpisodeJob]) -> list[EpisodeResult]:
+        """Run the episodes on the pool; retry on a worker crash, up to MAX_RETRIES times."""
         for attempt in range(MAX_RETRIES + 1):
             try:
                 pool = self._executor()
-                futures = [
-                    pool.submit(_work, d, tuple(s)) for d, s in zip(designs, seeds, strict=True)
-                ]
+                futures = [pool.submit(_work, design, seed) for design, seed in jobs]
                 return [f.result() for f in futures]
             except BrokenProcessPool:
                 self.close()

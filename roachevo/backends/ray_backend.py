@@ -27,7 +27,6 @@ import re
 import socket
 import warnings
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import Any
 
 import ray
@@ -35,8 +34,8 @@ import ray
 import roachevo
 from roachevo.backends.base import Backend
 from roachevo.design.record import Design
-from roachevo.sim.episode import Scenario
-from roachevo.sim.evaluate import Evaluation, evaluate_design
+from roachevo.sim.episode import EpisodeResult, Scenario, run_episode
+from roachevo.sim.evaluate import EpisodeJob, slim
 from roachevo.spec.model import Spec
 
 CONNECT_TIMEOUT_S = 5.0  # TCP reachability check of the cluster's address [s]
@@ -55,9 +54,9 @@ class _Worker:
     def __init__(self, spec_json: str):
         self.scenario = Scenario.from_spec(Spec.model_validate_json(spec_json))
 
-    def evaluate(self, design: Design, seeds: tuple[int, ...]) -> Evaluation:
-        """Evaluate one design; per-episode trajectories are dropped (they are not stored)."""
-        return replace(evaluate_design(self.scenario, design, seeds), episodes=())
+    def episode(self, design: Design, seed: int) -> EpisodeResult:
+        """Run one episode, slimmed (recordings and trajectories are not stored)."""
+        return slim(run_episode(self.scenario, design, seed))
 
     def info(self) -> tuple[int, str]:
         """(process id, roachevo version) of this worker."""
@@ -118,23 +117,19 @@ class RayBackend(Backend):
         """The process id of each actor, in pool order (for diagnostics and tests)."""
         return [pid for pid, _ in ray.get([a.info.remote() for a in self._actors])]
 
-    def evaluate(
-        self, designs: Sequence[Design], seeds: Sequence[Sequence[int]]
-    ) -> list[Evaluation]:
-        """Evaluate the batch on the actors, results in the order of ``designs``."""
-        if len(designs) != len(seeds):
-            raise ValueError(f"{len(designs)} designs but {len(seeds)} seed lists")
+    def run_episodes(self, jobs: Sequence[EpisodeJob]) -> list[EpisodeResult]:
+        """Run the episodes on the actors, results in job order."""
         if not self._actors:
             raise RuntimeError("the Ray backend is closed")
-        work = iter(enumerate(zip(designs, seeds, strict=True)))
+        work = iter(enumerate(jobs))
         pending: dict[Any, tuple[int, Any]] = {}
-        results: list[Evaluation | None] = [None] * len(designs)
+        results: list[EpisodeResult | None] = [None] * len(jobs)
 
         def submit(actor: Any) -> None:
             item = next(work, None)
             if item is not None:
-                index, (design, design_seeds) = item
-                pending[actor.evaluate.remote(design, tuple(design_seeds))] = (index, actor)
+                index, (design, seed) = item
+                pending[actor.episode.remote(design, seed)] = (index, actor)
 
         for _ in range(IN_FLIGHT):
             for actor in self._actors:
@@ -148,12 +143,12 @@ class RayBackend(Backend):
         return [r for r in results if r is not None]
 
     @staticmethod
-    def _result(ref: Any, index: int) -> Evaluation:
+    def _result(ref: Any, index: int) -> EpisodeResult:
         try:
-            result: Evaluation = ray.get(ref)
+            result: EpisodeResult = ray.get(ref)
         except ray.exceptions.RayActorError as exc:
             raise RuntimeError(
-                f"design {index} of the batch: its Ray worker died {TASK_RETRIES + 1} times "
+                f"episode {index} of the batch: its Ray worker died {TASK_RETRIES + 1} times "
                 f"({_first_line(exc)}); out of memory, a crash in the simulator, or lost nodes?"
             ) from None
         return result

@@ -5,9 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from roachevo.backends.base import Backend
-from roachevo.design.record import Design
-from roachevo.sim.episode import Scenario
-from roachevo.sim.evaluate import Evaluation, evaluate
+from roachevo.sim.episode import EpisodeResult, Scenario, run_episode
+from roachevo.sim.evaluate import EpisodeJob, slim
 from roachevo.spec.model import Spec
 
 
@@ -20,8 +19,6 @@ class SerialBackend(Backend):
         super().__init__(spec, 1)
         self.scenario = Scenario.from_spec(spec)
 
-    def evaluate(
-        self, designs: Sequence[Design], seeds: Sequence[Sequence[int]]
-    ) -> list[Evaluation]:
-        """Evaluate each design in turn."""
-        return evaluate(designs, self.scenario, seeds)
+    def run_episodes(self, jobs: Sequence[EpisodeJob]) -> list[EpisodeResult]:
+        """Run each episode in turn."""
+        return [slim(run_episode(self.scenario, design, seed)) for design, seed in jobs]

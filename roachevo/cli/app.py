@@ -14,6 +14,7 @@ from roachevo.cli import (
     report_command,
     run_commands,
     spec_commands,
+    verify_command,
 )
 from roachevo.cli.console import err
 
@@ -50,6 +51,7 @@ app.command()(evaluate_command.evaluate)
 app.command()(run_commands.run)
 app.command()(run_commands.resume)
 app.command()(run_commands.show)
+app.command()(verify_command.verify)
 app.command()(report_command.report)
 app.command()(compare_command.compare)
 app.command()(render_export_commands.render)

@@ -16,7 +16,13 @@ from rich.progress import (
 )
 
 from roachevo.cli.console import err
-from roachevo.evolve.events import EvaluationsDone, Event, GenerationFinished, RunStarted
+from roachevo.evolve.events import (
+    EvaluationsDone,
+    Event,
+    GenerationFinished,
+    RunStarted,
+    ValidationStarted,
+)
 
 
 class ProgressDisplay:
@@ -69,3 +75,9 @@ class ProgressDisplay:
                 f"best {self._best:.4g} | std {event.standard.objective:.4g} | {rate:.1f} eval/s"
             )
             self._progress.update(self._task, completed=event.generation + 1, status=status)
+        elif isinstance(event, ValidationStarted):
+            status = (
+                f"validating {event.designs} designs on {event.episodes} held-out episodes "
+                "(not search budget)"
+            )
+            self._progress.update(self._task, status=status)

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from roachevo.cli.console import err, fail, print_json
-from roachevo.cli.spec_commands import JsonOption, SetOption
+from roachevo.cli.spec_commands import JsonOption, SetOption, print_warnings
 from roachevo.spec.errors import SpecError
 from roachevo.spec.loader import load_spec
 
@@ -59,6 +59,7 @@ def run(
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
     from roachevo.cli.runner import start_run
 
+    print_warnings(loaded)
     target = runs_dir or Path(loaded.spec.output.runs_dir)
     outcome = _guarded(
         lambda display: start_run(loaded, target, workers, display, sys.argv),
@@ -209,6 +210,24 @@ def _print_summary(summary: dict[str, Any]) -> None:
         "final (best)": summary["best"],
         "standard": summary["standard"],
     }
+    validation = summary.get("validation")
+    if validation is not None:
+        rows = {
+            "initial": summary["initial"],
+            "search best": summary["search_best"],
+            "validated best": summary["best"],
+            "standard": summary["standard"],
+        }
     designs = {label: (r or {}).get("design") for label, r in rows.items()}
     err.print(design_table(designs, "Designs (cf. report Table 5.1)"))
-    err.print(metrics_table(rows, "Metrics"))
+    position = summary.get("metrics_position", "com")
+    title = (
+        f"Metrics (search objective; metrics_version {summary.get('metrics_version')}, "
+        f"position: {position})"
+    )
+    err.print(metrics_table(rows, title))
+    if validation is not None:
+        from roachevo.report.validation_table import validation_sentence, validation_table
+
+        err.print(validation_table(validation))
+        err.print(validation_sentence(validation), markup=False)

@@ -17,11 +17,27 @@ from typing import Any
 
 from roachevo.backends.base import Backend
 from roachevo.backends.registry import make_backend
-from roachevo.evolve.events import EvaluationsDone, Event, GenerationFinished
+from roachevo.evolve.events import (
+    EvaluationsDone,
+    Event,
+    EventBus,
+    GenerationFinished,
+    ValidationStarted,
+)
 from roachevo.evolve.loop import Evolution
+from roachevo.evolve.validation import distinct_best, validate
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
-from roachevo.store import Database, EvaluationRow, GenerationRow, RunDir, StoreError, is_run_dir
+from roachevo.spec.model import Spec
+from roachevo.store import (
+    Database,
+    EpisodeRow,
+    EvaluationRow,
+    GenerationRow,
+    RunDir,
+    StoreError,
+    is_run_dir,
+)
 
 
 def _row(g: int, i: int, c: int, role: str, genome: Any, result: Evaluation) -> EvaluationRow:
@@ -39,6 +55,24 @@ def _row(g: int, i: int, c: int, role: str, genome: Any, result: Evaluation) -> 
         seeds=result.seeds,
         wall_time=result.wall_time,
     )
+
+
+def _episode_rows(g: int, i: int, c: int, role: str, result: Evaluation) -> list[EpisodeRow]:
+    return [
+        EpisodeRow(
+            generation=g,
+            iteration=i,
+            candidate=c,
+            role=role,
+            episode=e,
+            seed=episode.seed,
+            objective=episode.objective,
+            failure=episode.failure,
+            metrics=episode.metrics.as_dict() if episode.metrics is not None else {},
+            conditions=dict(episode.conditions),
+        )
+        for e, episode in enumerate(result.episodes)
+    ]
 
 
 class StoreWriter:
@@ -62,6 +96,12 @@ class StoreWriter:
                 )
             ]
             self.db.add_evaluations(rows)
+            episodes = [
+                row
+                for c, result in enumerate(event.evaluations)
+                for row in _episode_rows(event.generation, event.iteration, c, event.role, result)
+            ]
+            self.db.add_episodes(episodes)
         elif isinstance(event, GenerationFinished):
             self._finish(event)
 
@@ -150,6 +190,45 @@ def start_study(
     return outcomes
 
 
+def run_validation(
+    run: RunDir,
+    db: Database,
+    spec: Spec,
+    backend: Backend,
+    episodes: int | None = None,
+    top_k: int | None = None,
+    bus: EventBus | None = None,
+) -> dict[str, Any]:
+    """Validate the run's ``top_k`` distinct best search designs and the standard leg on
+    held-out episodes (``roachevo.evolve.validation``); write and return ``validation.json``."""
+    from roachevo.store.manifest import result_versions
+
+    k = top_k or spec.validation.top_k
+    n = spec.validation.episodes if episodes is None else episodes
+    rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
+    candidates = distinct_best(rows, k)
+    if bus is not None:
+        shown = n if spec.conditions.vary else min(n, 1)
+        bus.emit(ValidationStarted(len(candidates) + 1, shown))
+    result = validate(spec, backend, candidates, n)
+    result.update(result_versions(None))
+    result["search_evaluations"] = len(rows)
+    run.save_validation(result)
+    return result
+
+
+def verify_run(
+    run_dir: Path, episodes: int | None, top_k: int | None, workers: int | None
+) -> dict[str, Any]:
+    """(Re)do a finished run's held-out validation, old runs included, with this roachevo's
+    metrics; the run's own rows are only read."""
+    run = RunDir.open(run_dir)
+    spec = run.loaded_spec().spec
+    n = episodes if episodes is not None else (spec.validation.episodes or 32)
+    with run.lock(), make_backend(spec, workers) as backend, run.database(readonly=True) as db:
+        return run_validation(run, db, spec, backend, n, top_k)
+
+
 def resume_run(
     run_dir: Path, generations: int | None, workers: int | None, display: Any
 ) -> Outcome:
@@ -162,6 +241,7 @@ def resume_run(
 
 def _resume(run: RunDir, generations: int | None, backend: Backend, display: Any) -> Outcome:
     with run.lock():
+        run.check_continuable()
         loaded = run.loaded_spec()
         checkpoint = run.load_checkpoint()
         total = generations or int(run.manifest().get("generations_planned") or 0)
@@ -200,6 +280,9 @@ def _drive(
         try:
             with display:
                 evolution.run(total)
+                writer.flush()
+                if spec.validation.episodes > 0:
+                    run_validation(run, db, spec, backend, bus=evolution.bus)
         except KeyboardInterrupt:
             writer.flush()
             g = writer.saved_generation

@@ -21,6 +21,14 @@ SetOption = Annotated[
 JsonOption = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON on stdout.")]
 
 
+def print_warnings(loaded: LoadedSpec) -> None:
+    """The spec's warnings on stderr, one line each."""
+    from roachevo.spec.model import spec_warnings
+
+    for warning in spec_warnings(loaded.spec):
+        err.print(f"warning: {warning}", markup=False)
+
+
 def summary(loaded: LoadedSpec) -> str:
     """One line describing a valid spec."""
     s = loaded.spec
@@ -55,6 +63,7 @@ def validate(
             continue
         err.print(f"[green]ok[/green] {path}: ", end="")
         err.print(summary(loaded), markup=False)
+        print_warnings(loaded)
         reports.append(
             {"file": str(path), "valid": True, "name": loaded.spec.name, "hash": loaded.hash}
         )

@@ -56,7 +56,15 @@ class GenerationFinished:
     snapshot: dict[str, Any] = field(repr=False)
 
 
-Event = RunStarted | GenerationStarted | EvaluationsDone | GenerationFinished
+@dataclass(frozen=True)
+class ValidationStarted:
+    """Held-out validation of ``designs`` designs on ``episodes`` episodes each begins."""
+
+    designs: int
+    episodes: int
+
+
+Event = RunStarted | GenerationStarted | EvaluationsDone | GenerationFinished | ValidationStarted
 Subscriber = Callable[[Event], None]
 
 

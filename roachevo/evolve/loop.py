@@ -5,9 +5,12 @@ evaluate through the backend, tell), take the generation's best design, mutate i
 that is the next candidate. The standard design is evaluated in every generation as the
 reference line, and the initial design once, in generation 0.
 
-Seeds: episode e of candidate c in iteration i of generation g uses
-``derive_seed(run_seed, EVALUATION, g, i, c, e)``; the standard design uses iteration index
-``iterations`` and the initial design ``iterations + 1``. Mutation draws come from
+Seeds (``roachevo.seeding.SEED_SCHEME``): episode e of candidate c in iteration i of generation
+g uses ``derive_seed(run_seed, EVALUATION, g, i, c, e)``; the standard design uses iteration
+index ``iterations`` and the initial design ``iterations + 1``. Under common random numbers
+(``spec.common_conditions``, on by default when conditions vary) every candidate of an
+iteration meets candidate 0's seeds, and the standard and initial designs those of iteration 0,
+so every comparison the optimiser makes within an iteration is paired. Mutation draws come from
 ``rng_for(run_seed, MUTATION, g)`` and the optimiser from ``derive_seed(run_seed, OPTIMISER)``.
 So a run is a pure function of its spec, whatever the backend, and resuming from a snapshot
 taken after generation g continues exactly as the uninterrupted run.
@@ -129,10 +132,11 @@ class Evolution:
         seeds = [self._seeds(g, i, c) for c in range(len(designs))]
         extra: list[tuple[str, Any, list[int]]] = []
         if i == 0:
-            iters = self.spec.optimiser.iterations
+            iters = 0 if self.spec.common_conditions else self.spec.optimiser.iterations
             extra.append(("standard", self.standard, self._seeds(g, iters, 0)))
             if g == 0:
-                extra.append(("initial", self.initial, self._seeds(g, iters + 1, 0)))
+                initial_iteration = 0 if self.spec.common_conditions else iters + 1
+                extra.append(("initial", self.initial, self._seeds(g, initial_iteration, 0)))
         results = self.backend.evaluate(
             designs + [d for _, d, _ in extra], seeds + [s for _, _, s in extra]
         )
@@ -145,6 +149,8 @@ class Evolution:
 
     def _seeds(self, g: int, i: int, c: int) -> list[int]:
         root = self.spec.seed
+        if self.spec.common_conditions:
+            c = 0
         return [
             derive_seed(root, EVALUATION, g, i, c, e) for e in range(self.spec.evaluation.episodes)
         ]

@@ -73,7 +73,7 @@ class ChosenEvaluation:
 
 def choose_evaluation(run_dir: str | Path, which: str) -> ChosenEvaluation:
     """The stored row of ``which`` design in the run at ``run_dir``; StoreError/ReportError."""
-    from roachevo.report.summary import best_row
+    from roachevo.report.summary import run_best_row
 
     if which not in DESIGN_CHOICES:
         raise ReportError(f"--design must be one of {', '.join(DESIGN_CHOICES)}, got {which!r}")
@@ -81,7 +81,7 @@ def choose_evaluation(run_dir: str | Path, which: str) -> ChosenEvaluation:
     spec = run.loaded_spec().spec
     with run.database(readonly=True) as db:
         if which == "best":
-            row = best_row(db)
+            row = run_best_row(run, db)
         else:
             rows = db.evaluations(role=which)
             row = (rows[0] if which == "initial" else rows[-1]) if rows else None
@@ -309,7 +309,11 @@ def replay_evaluation(chosen: ChosenEvaluation) -> Replay:
         )
     elif warning is None and result.failure:
         warning = f"the stored evaluation failed ({result.failure}); showing it until it did"
-    return Replay(scenario, recording, result.objective, warning)
+    from roachevo.sim import conditions
+
+    drawn = conditions.draw(scenario.conditions, seeds[0])
+    episode_scenario = conditions.apply(scenario, drawn)[0]  # the first episode's world
+    return Replay(episode_scenario, recording, result.objective, warning)
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,10 @@
-"""A run's summary from its store: status, progress, best, initial and standard designs."""
+"""A run's summary from its store: status, progress, best, initial and standard designs.
+
+``best`` is the run's validated best (``validation.json``, see
+:mod:`roachevo.evolve.validation`) when the run has been validated, with ``"source":
+"validated"``; otherwise the search's best (``"source": "search"``). ``search_best`` is always
+the lowest objective the search itself saw.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,7 @@ from typing import Any
 
 from roachevo.design.record import Design
 from roachevo.store import Database, EvaluationRow, RunDir, StoreError
+from roachevo.store.manifest import result_versions
 
 
 def _result(row: EvaluationRow | None) -> dict[str, Any] | None:
@@ -28,17 +35,37 @@ def best_row(db: Database, role: str = "search") -> EvaluationRow | None:
     return min(rows, key=lambda r: r.objective) if rows else None
 
 
+def run_best_row(run: RunDir, db: Database) -> EvaluationRow | None:
+    """The search row of the run's best design: the validated best when the run has been
+    validated (its best search evaluation), else the search's best."""
+    validation = run.load_validation()
+    best = validated_best(validation)
+    if best is not None:
+        rows = [
+            r
+            for r in db.evaluations(role="search")
+            if r.design == best["design"] and math.isfinite(r.objective)
+        ]
+        if rows:
+            return min(rows, key=lambda r: r.objective)
+    return best_row(db)
+
+
 def run_summary(run: RunDir) -> dict[str, Any]:
     """What ``roachevo show --json`` prints; safe while another process writes the run."""
     manifest = run.manifest()
     status = manifest.get("status")
     if status == "running" and not run.lock().held_elsewhere():
         status = "interrupted"  # the process that ran it is gone (killed, crashed)
+    validation = run.load_validation()
     with run.database(readonly=True) as db:
         generations = db.generations()
         initial = db.evaluations(role="initial")
         standard = db.evaluations(role="standard")
-        return {
+        search_best = _result(best_row(db))
+        if search_best is not None:
+            search_best["source"] = "search"
+        summary = {
             "run_dir": str(run.path),
             "name": manifest.get("name"),
             "status": status,
@@ -48,10 +75,55 @@ def run_summary(run: RunDir) -> dict[str, Any]:
             "failures": sum(g.failures for g in generations),
             "wall_time": sum(g.wall_time for g in generations),
             "spec_hash": manifest.get("spec_hash"),
-            "best": _result(best_row(db)),
+            **result_versions(manifest),
+            "metrics_position": metrics_position(run, manifest),
+            "best": validated_best(validation) or search_best,
+            "search_best": search_best,
             "initial": _result(initial[0] if initial else None),
             "standard": _result(standard[-1] if standard else None),
+            "validation": validation_summary(validation),
         }
+        return summary
+
+
+def metrics_position(run: RunDir, manifest: dict[str, Any]) -> str:
+    """The point Eq. 3.1 measured in the run: ``torso`` for metrics_version 1 runs."""
+    if result_versions(manifest)["metrics_version"] == 1:
+        return "torso"
+    return run.loaded_spec().spec.metrics.position
+
+
+def validated_best(validation: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The validated best design as a result entry (objective = held-out mean), or None."""
+    if not validation or validation.get("best") is None:
+        return None
+    entry = validation["designs"][validation["best"]]
+    return {
+        "design": entry["design"],
+        "objective": entry["objective"],
+        "ci": entry["ci"],
+        "metrics": entry["metrics"],
+        "generation": entry["generation"],
+        "failure": None,
+        "source": "validated",
+        "vs_standard": entry["vs_standard"],
+    }
+
+
+def validation_summary(validation: dict[str, Any] | None) -> dict[str, Any] | None:
+    """What ``show --json`` prints under ``"validation"``: episodes, designs, best (index)."""
+    if not validation:
+        return None
+    keep: tuple[str, ...] = ("role", "design", "objective", "ci", "metrics", "vs_standard")
+    keep += ("failures", "search_objective", "generation")
+    return {
+        "episodes": validation["episodes"],
+        "evaluated_episodes": validation["evaluated_episodes"],
+        "varies": validation["varies"],
+        "metrics_version": validation.get("metrics_version"),
+        "designs": [{k: d.get(k) for k in keep} for d in validation["designs"]],
+        "best": validation["best"],
+    }
 
 
 def design_from_run(path: str | Path, which: str = "best") -> Design:
@@ -59,7 +131,7 @@ def design_from_run(path: str | Path, which: str = "best") -> Design:
     run = RunDir.open(path)
     with run.database(readonly=True) as db:
         if which == "best":
-            row = best_row(db)
+            row = run_best_row(run, db)
         else:
             rows = db.evaluations(role=which)
             row = rows[0] if rows else None

@@ -146,28 +146,44 @@ class Terrain:
 
 
 def _hills(params: TerrainParams) -> FloatArray:
-    """Sum of random-phase plane waves, scaled to the amplitude, flat near the origin."""
+    """Sum of random-phase plane waves, scaled to the amplitude, flat near the origin.
+
+    ``z(x, y) = sum_i cos(k_i (cos a_i x + sin a_i y) + p_i)``, evaluated separably as
+    ``cos(u) cos(v) - sin(u) sin(v)`` with ``u = k_i cos a_i x`` and ``v = k_i sin a_i y + p_i``:
+    two (n x 16) @ (16 x n) products instead of 16 n^2 cosines (~0.3 ms instead of ~6 ms for
+    the default 161 x 161 grid, which matters when every episode meets a new hill map).
+    """
     rng = np.random.default_rng(params.seed)
     n = round(params.size / params.resolution) + 1
     axis = np.linspace(-params.size / 2, params.size / 2, n)
-    xx, yy = np.meshgrid(axis, axis)  # xx varies along columns (x), yy along rows (y)
     angle = rng.uniform(0.0, 2.0 * math.pi, N_WAVES)
     k = 2.0 * math.pi / (params.wavelength * rng.uniform(0.8, 1.25, N_WAVES))
     phase = rng.uniform(0.0, 2.0 * math.pi, N_WAVES)
-    z = np.zeros_like(xx)
-    for i in range(N_WAVES):
-        z += np.cos(k[i] * (np.cos(angle[i]) * xx + np.sin(angle[i]) * yy) + phase[i])
+    u = np.outer(axis, k * np.cos(angle))  # (n, waves): x along columns
+    v = np.outer(axis, k * np.sin(angle)) + phase  # (n, waves): y along rows
+    z = np.cos(v) @ np.cos(u).T - np.sin(v) @ np.sin(u).T  # rows y, columns x
     peak = float(np.abs(z).max())
     z *= params.amplitude / peak if peak > 0 else 0.0
     if params.flat_radius > 0.0:
-        t = np.clip((np.hypot(xx, yy) - params.flat_radius) / params.flat_radius, 0.0, 1.0)
-        z *= t * t * (3.0 - 2.0 * t)  # smoothstep from 0 (start disc) to 1
+        z *= _start_disc(n, params.size, params.flat_radius)
     return z
 
 
-@lru_cache(maxsize=16)
+@lru_cache(maxsize=8)
+def _start_disc(n: int, size: float, flat_radius: float) -> FloatArray:
+    """Smoothstep from 0 (the flat start disc) to 1 over the next ``flat_radius`` metres."""
+    axis = np.linspace(-size / 2, size / 2, n)
+    xx, yy = np.meshgrid(axis, axis)  # xx varies along columns (x), yy along rows (y)
+    t = np.clip((np.hypot(xx, yy) - flat_radius) / flat_radius, 0.0, 1.0)
+    mask = t * t * (3.0 - 2.0 * t)
+    mask.setflags(write=False)
+    return mask
+
+
+@lru_cache(maxsize=64)
 def make_terrain(params: TerrainParams) -> Terrain:
-    """Generate (and cache) the terrain of ``params``; deterministic in ``params.seed``."""
+    """Generate (and cache, the 64 most recent) the terrain of ``params``; deterministic in
+    ``params.seed``. A fresh hill map per episode misses the cache; generating it is cheap."""
     if params.kind == "flat":
         return Terrain(params)
     heights = _hills(params)

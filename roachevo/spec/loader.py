@@ -43,7 +43,31 @@ class LoadedSpec:
 
 def spec_hash(spec: Spec) -> str:
     """Stable hash of a spec: SHA-256 hex of its resolved form as sorted, compact JSON."""
-    text = json.dumps(spec.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    return _sha256(spec.model_dump(mode="json"))
+
+
+# Fields added after roachevo 0.1, as (section or None, key): absent from 0.1's resolved specs.
+ADDED_AFTER_0_1 = (
+    (None, "conditions"),
+    (None, "metrics"),
+    (None, "validation"),
+    ("evaluation", "aggregate"),
+    ("evaluation", "alpha"),
+    ("evaluation", "common_conditions"),
+    ("constraints", "max_payload_ratio"),
+)
+
+
+def legacy_spec_hash(spec: Spec) -> str:
+    """The hash roachevo 0.1 gave this spec: its resolved form without the later fields."""
+    data = spec.model_dump(mode="json")
+    for section, key in ADDED_AFTER_0_1:
+        (data if section is None else data[section]).pop(key, None)
+    return _sha256(data)
+
+
+def _sha256(data: dict[str, Any]) -> str:
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 

@@ -7,6 +7,8 @@ from typing import Annotated, Literal
 from pydantic import Field, ValidationInfo, model_validator
 
 from roachevo.spec.base import Seed, SpecModel
+from roachevo.spec.conditions import Conditions, MetricsSpec
+from roachevo.spec.conditions import bounds as condition_bounds
 from roachevo.spec.geometry import body_volume, spoke_volume, tip_volume
 from roachevo.spec.robot import RobotSpec, TipSpec
 from roachevo.spec.run import (
@@ -15,12 +17,15 @@ from roachevo.spec.run import (
     Optimiser,
     OutputSpec,
     ReinforceOptions,
+    ValidationSpec,
 )
 from roachevo.spec.search import Constraints, DesignSpace, Objective
 from roachevo.spec.world import (
     Controller,
     EpisodeSpec,
     FlatTerrain,
+    HillsTerrain,
+    LineSensor,
     Path,
     PurePursuit,
     StraightPath,
@@ -49,6 +54,10 @@ class Spec(SpecModel):
     terrain: Terrain = Field(default_factory=FlatTerrain, description="Ground to crawl on.")
     path: Path = Field(default_factory=StraightPath, description="Path drawn on the floor.")
     episode: EpisodeSpec = Field(default_factory=EpisodeSpec, description="One evaluation.")
+    conditions: Conditions = Field(
+        default_factory=Conditions, description="What varies between episodes (none: nothing)."
+    )
+    metrics: MetricsSpec = Field(default_factory=MetricsSpec, description="How metrics measure.")
     controller: Controller = Field(default_factory=PurePursuit, description="Path follower.")
     design_space: DesignSpace = Field(default_factory=DesignSpace, description="Search space.")
     constraints: Constraints = Field(default_factory=Constraints, description="Feasibility.")
@@ -58,7 +67,16 @@ class Spec(SpecModel):
     )
     evolution: EvolutionSpec = Field(default_factory=EvolutionSpec, description="Outer loop.")
     evaluation: EvaluationSpec = Field(default_factory=EvaluationSpec, description="Execution.")
+    validation: ValidationSpec = Field(
+        default_factory=ValidationSpec, description="Held-out validation at the end of a run."
+    )
     output: OutputSpec = Field(default_factory=OutputSpec, description="Storage.")
+
+    @property
+    def common_conditions(self) -> bool:
+        """Whether designs of an iteration share episode seeds (paired comparisons)."""
+        flag = self.evaluation.common_conditions
+        return self.conditions.vary if flag is None else flag
 
     @model_validator(mode="after")
     def _cross_checks(self, info: ValidationInfo) -> Spec:
@@ -78,7 +96,50 @@ def cross_field_problems(spec: Spec) -> list[Problem]:
     """Rules that span sections, each as ``(location, message)``; empty when all hold."""
     problems = _initial_design_problems(spec)
     problems += _satisfiability_problems(spec)
+    problems += _condition_problems(spec)
     return problems
+
+
+def spec_warnings(spec: Spec) -> list[str]:
+    """Valid but probably unintended settings, one line each."""
+    out = []
+    if spec.evaluation.episodes > 1 and not spec.conditions.vary:
+        out.append(
+            f"evaluation.episodes is {spec.evaluation.episodes} but no condition varies: every "
+            "episode of a design will be identical (add a conditions: section, or use 1)"
+        )
+    return out
+
+
+def _condition_problems(spec: Spec) -> list[Problem]:
+    """Conditions that the scenario cannot apply, or a payload beyond the mass budget."""
+    out: list[Problem] = []
+    terrain = spec.conditions.terrain
+    if not isinstance(spec.terrain, HillsTerrain):
+        for name in ("seed", "amplitude", "wavelength"):
+            if getattr(terrain, name) is not None:
+                loc: Loc = ("conditions", "terrain", name)
+                out.append((loc, f"varies the hills, but terrain.kind is {spec.terrain.kind!r}"))
+    if spec.conditions.sensing.line_noise is not None and not isinstance(
+        spec.controller, LineSensor
+    ):
+        loc = ("conditions", "sensing", "line_noise")
+        out.append((loc, f"needs controller.kind 'line_sensor', not {spec.controller.kind!r}"))
+    payload = spec.conditions.robot.payload
+    if payload is not None:
+        limit = spec.constraints.max_payload_ratio * spec.robot.body.mass
+        heaviest = condition_bounds(payload)[1]
+        if heaviest > limit:
+            loc = ("conditions", "robot", "payload")
+            out.append(
+                (
+                    loc,
+                    f"up to {heaviest:g} kg breaks the payload budget: max_payload_ratio "
+                    f"{spec.constraints.max_payload_ratio:g} x body mass "
+                    f"{spec.robot.body.mass:g} kg = {limit:g} kg",
+                )
+            )
+    return out
 
 
 def _initial_design_problems(spec: Spec) -> list[Problem]:

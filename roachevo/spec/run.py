@@ -149,7 +149,28 @@ class EvaluationSpec(SpecModel):
     """How and where designs are evaluated."""
 
     episodes: Annotated[int, Field(ge=1, le=1000)] = Field(
-        1, description="Episodes per design, each with its own seed; metrics are averaged."
+        1,
+        description=(
+            "Episodes per design, each with its own seed and its own draw of the conditions; "
+            "they combine by `aggregate`."
+        ),
+    )
+    aggregate: Literal["mean", "median", "cvar", "worst"] = Field(
+        "mean",
+        description=(
+            "How a design's episodes combine into its objective and metrics: mean, median, "
+            "cvar (mean of the worst `alpha` fraction) or worst."
+        ),
+    )
+    alpha: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.25, description="Worst fraction of episodes averaged by aggregate 'cvar' [-]."
+    )
+    common_conditions: bool | None = Field(
+        None,
+        description=(
+            "Every design of an iteration (and the standard leg, in each generation) meets the "
+            "same episode seeds, so comparisons are paired; null = on when conditions vary."
+        ),
     )
     backend: Literal["serial", "process", "ray"] = Field(
         "serial", description="Where evaluations run."
@@ -173,6 +194,21 @@ class EvaluationSpec(SpecModel):
         if self.address is not None and self.backend != "ray":
             raise ValueError(f"address is only used by backend 'ray', not {self.backend!r}")
         return self
+
+
+class ValidationSpec(SpecModel):
+    """Held-out validation at the end of a run: the best designs on fresh condition draws."""
+
+    episodes: Annotated[int, Field(ge=0, le=10_000)] = Field(
+        32,
+        description=(
+            "Held-out episodes per validated design, from a seed stream disjoint from the "
+            "search's; 0 = no validation. When no condition varies one episode is run."
+        ),
+    )
+    top_k: Annotated[int, Field(ge=1, le=1000)] = Field(
+        5, description="Distinct best designs of the search validated beside the standard leg."
+    )
 
 
 class OutputSpec(SpecModel):

@@ -98,6 +98,13 @@ class Constraints(SpecModel):
     penalty: Annotated[float, Field(gt=0)] = Field(
         100.0, description="Objective added per unit of ratio violation under 'penalty' [-]."
     )
+    max_payload_ratio: Annotated[float, Field(ge=0, le=10)] = Field(
+        1.0,
+        description=(
+            "Largest payload (conditions.robot.payload) / body mass [-]; OpenRoACH carries "
+            "about its own mass."
+        ),
+    )
     max_resamples: Annotated[int, Field(ge=1, le=100_000)] = Field(
         1000, description="Resampling attempts per design under 'reject' before giving up."
     )

@@ -4,7 +4,13 @@ Everything a user can get wrong here raises :class:`StoreError` with one line na
 Importing this package does not import torch (checkpoints import it when used).
 """
 
-from roachevo.store.database import Database, EvaluationRow, GenerationRow, open_readonly
+from roachevo.store.database import (
+    Database,
+    EpisodeRow,
+    EvaluationRow,
+    GenerationRow,
+    open_readonly,
+)
 from roachevo.store.lock import RunLock
 from roachevo.store.manifest import STATUSES, StoreError
 from roachevo.store.rundir import RunDir, is_run_dir
@@ -12,6 +18,7 @@ from roachevo.store.rundir import RunDir, is_run_dir
 __all__ = [
     "STATUSES",
     "Database",
+    "EpisodeRow",
     "EvaluationRow",
     "GenerationRow",
     "RunDir",

@@ -12,6 +12,15 @@ is ``0x52455631`` ("REV1") and ``meta(key, value)`` holds ``schema_version``. Ta
     generations(generation INTEGER PRIMARY KEY, candidate_design TEXT, best_design TEXT,
                 best_objective REAL NULL, best_so_far REAL NULL, standard_objective REAL NULL,
                 evaluations INT, failures INT, wall_time REAL, metrics TEXT)
+    episodes(generation, iteration, candidate INT, role TEXT, episode INT, seed INT,
+             objective REAL NULL, failure TEXT NULL, metrics TEXT (JSON), conditions TEXT
+             (JSON object name -> value, see roachevo/sim/conditions.py),
+             PRIMARY KEY(generation, iteration, candidate, role, episode))
+
+``evaluations`` holds each design's aggregate over its episodes (``evaluation.aggregate``);
+``episodes`` (schema 3) holds every episode of it, enough to redraw any figure or recompute
+any aggregate without simulating again. A schema-2 database (roachevo 0.1) has no
+``episodes`` table: it opens read-only (``show``, ``compare``, ``verify``), never for writing.
 
 Every row carries ``checksum``: the SHA-256 (hex, first 32 digits) of the JSON list of its
 stored values in column order; reading a row whose values no longer match (a hand edit, a
@@ -37,7 +46,8 @@ from typing import Any, TypeVar
 
 from roachevo.store.manifest import StoreError
 
-SCHEMA_VERSION = 2  # 2: per-row checksums
+SCHEMA_VERSION = 3  # 2: per-row checksums; 3: the episodes table
+READABLE_VERSIONS = (2, 3)
 APPLICATION_ID = 0x52455631
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -52,8 +62,13 @@ CREATE TABLE generations (
     best_objective REAL, best_so_far REAL, standard_objective REAL,
     evaluations INT NOT NULL, failures INT NOT NULL, wall_time REAL NOT NULL,
     metrics TEXT NOT NULL, checksum TEXT NOT NULL);
+CREATE TABLE episodes (
+    generation INT NOT NULL, iteration INT NOT NULL, candidate INT NOT NULL,
+    role TEXT NOT NULL, episode INT NOT NULL, seed INT NOT NULL, objective REAL,
+    failure TEXT, metrics TEXT NOT NULL, conditions TEXT NOT NULL, checksum TEXT NOT NULL,
+    PRIMARY KEY (generation, iteration, candidate, role, episode));
 """
-_Row = TypeVar("_Row", "EvaluationRow", "GenerationRow")
+_Row = TypeVar("_Row", "EvaluationRow", "GenerationRow", "EpisodeRow")
 _EVAL_ORDER = "generation, iteration, role, candidate"
 _PROBLEMS = {
     5: "the database is locked by another process",
@@ -107,7 +122,31 @@ class GenerationRow:
     metrics: dict[str, float]
 
 
-_JSON_COLUMNS = {"design", "genome", "metrics", "seeds", "candidate_design", "best_design"}
+@dataclass(frozen=True)
+class EpisodeRow:
+    """One episode of an evaluated design; ``objective`` is ``math.inf`` when it failed."""
+
+    generation: int
+    iteration: int
+    candidate: int
+    role: str
+    episode: int
+    seed: int
+    objective: float
+    failure: str | None
+    metrics: dict[str, float]
+    conditions: dict[str, float]
+
+
+_JSON_COLUMNS = {
+    "design",
+    "genome",
+    "metrics",
+    "seeds",
+    "candidate_design",
+    "best_design",
+    "conditions",
+}
 _REAL_COLUMNS = {"objective", "best_objective", "best_so_far", "standard_objective"}
 
 
@@ -149,7 +188,7 @@ def _digest(values: Iterable[Any]) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
 
 
-def _params(row: EvaluationRow | GenerationRow, columns: list[str]) -> list[Any]:
+def _params(row: EvaluationRow | GenerationRow | EpisodeRow, columns: list[str]) -> list[Any]:
     values = [_encode(c, getattr(row, c)) for c in columns]
     return [*values, _digest(values)]
 
@@ -158,7 +197,10 @@ def _from_sql(cls: type[_Row], r: sqlite3.Row, columns: list[str], path: Path) -
     is_eval = cls is EvaluationRow
     if _digest(r[c] for c in columns) != r["checksum"]:
         key = f"id {r['id']}" if is_eval else f"generation {r['generation']}"
-        table = "evaluations" if is_eval else "generations"
+        table = {EvaluationRow: "evaluations", GenerationRow: "generations"}.get(cls, "episodes")
+        if cls is EpisodeRow:
+            key += f", iteration {r['iteration']}, candidate {r['candidate']}, {r['role']}"
+            key += f", episode {r['episode']}"
         raise StoreError(
             f"{path}: {table} row {key} does not match its checksum (edited by hand or "
             "corrupted); restore the run from a backup or start it again"
@@ -171,6 +213,8 @@ def _from_sql(cls: type[_Row], r: sqlite3.Row, columns: list[str], path: Path) -
 
 _EVAL_COLUMNS = [f.name for f in fields(EvaluationRow) if f.name != "id"]
 _GEN_COLUMNS = [f.name for f in fields(GenerationRow)]
+_EPISODE_COLUMNS = [f.name for f in fields(EpisodeRow)]
+_EPISODE_ORDER = "generation, iteration, role, candidate, episode"
 
 
 def _insert(table: str, columns: list[str]) -> str:
@@ -187,6 +231,7 @@ class Database:
     def __init__(self, path: Path, conn: sqlite3.Connection, readonly: bool) -> None:
         self.path = path
         self.readonly = readonly
+        self.schema_version = SCHEMA_VERSION
         self._conn = conn
 
     @classmethod
@@ -253,11 +298,17 @@ class Database:
                 f"{self.path}: schema_version {version} was written by a newer roachevo "
                 f"(this one reads {SCHEMA_VERSION}); upgrade roachevo"
             )
-        if version < SCHEMA_VERSION:
+        if version not in READABLE_VERSIONS:
             raise StoreError(
                 f"{self.path}: schema_version {version} was written by an older development "
                 f"version of roachevo (without row checksums); rerun the experiment"
             )
+        if version < SCHEMA_VERSION and not self.readonly:
+            raise StoreError(
+                f"{self.path}: schema_version {version} was written by roachevo 0.1; it can be "
+                "read (show, compare, verify) but not continued: start the run again"
+            )
+        self.schema_version = version
 
     @contextmanager
     def _guard(self, doing: str) -> Iterator[None]:
@@ -296,6 +347,29 @@ class Database:
                         f"{row.iteration}, candidate {row.candidate}, role {row.role!r}) is "
                         "already stored; nothing of this batch was written"
                     ) from None
+
+    def add_episodes(self, rows: Iterable[EpisodeRow]) -> None:
+        """Insert episode rows in one transaction; a duplicate key stores none of them."""
+        sql = _insert("episodes", _EPISODE_COLUMNS)
+        with self.transaction() as conn:
+            for row in rows:
+                try:
+                    conn.execute(sql, _params(row, _EPISODE_COLUMNS))
+                except sqlite3.IntegrityError:
+                    raise StoreError(
+                        f"{self.path}: episode {row.episode} of (generation {row.generation}, "
+                        f"iteration {row.iteration}, candidate {row.candidate}, role "
+                        f"{row.role!r}) is already stored; nothing of this batch was written"
+                    ) from None
+
+    def episodes(self, generation: int | None = None, role: str | None = None) -> list[EpisodeRow]:
+        """Episode rows, filtered, in evaluation order then episode order (none in schema 2)."""
+        if self.schema_version < 3:
+            return []
+        where, params = _filters(generation, role)
+        sql = f"SELECT * FROM episodes{where} ORDER BY {_EPISODE_ORDER}"
+        rows = self._select(sql, params)
+        return [_from_sql(EpisodeRow, r, _EPISODE_COLUMNS, self.path) for r in rows]
 
     def add_generation(self, row: GenerationRow) -> None:
         """Insert the summary of one generation."""
@@ -340,16 +414,19 @@ class Database:
         with self.transaction() as conn:
             a = conn.execute("DELETE FROM evaluations WHERE generation > ?", (generation,))
             b = conn.execute("DELETE FROM generations WHERE generation > ?", (generation,))
-            return int(a.rowcount + b.rowcount)
+            c = conn.execute("DELETE FROM episodes WHERE generation > ?", (generation,))
+            return int(a.rowcount + b.rowcount + c.rowcount)
 
     def dump_rows(self, exclude: Iterable[str] = ("id", "wall_time")) -> list[tuple[Any, ...]]:
         """Every row of both tables as ``(table, *stored values)``, canonically ordered."""
         skip = set(exclude)
         out: list[tuple[Any, ...]] = []
-        tables = (
+        tables = [
             ("evaluations", ["id", *_EVAL_COLUMNS], _EVAL_ORDER),
             ("generations", _GEN_COLUMNS, "generation"),
-        )
+        ]
+        if self.schema_version >= 3:
+            tables.append(("episodes", _EPISODE_COLUMNS, _EPISODE_ORDER))
         for table, columns, order in tables:
             names = ", ".join(c for c in columns if c not in skip)
             rows = self._select(f"SELECT {names} FROM {table} ORDER BY {order}")

@@ -7,7 +7,12 @@
      "status": "running" | "interrupted" | "finished" | "failed",
      "versions": {"roachevo", "python", "numpy", "torch", "mujoco", "dm_control": str},
      "command": [str, ...] (argv), "generations_planned": int, "generations_done": int,
-     "message": str}
+     "message": str, "metrics_version": int, "seed_scheme": int}
+
+``metrics_version`` (``roachevo.sim.metrics.METRICS_VERSION``) and ``seed_scheme``
+(``roachevo.seeding.SEED_SCHEME``) say how the run's numbers were computed; a manifest without
+them was written by roachevo 0.1 and means 1 and 1. A run is only continued by a roachevo that
+computes the same versions.
 
 Every write is atomic: the bytes go to a hidden temp file in the same directory, which is flushed
 and fsynced, then ``os.replace``-d onto the target, then the directory itself is fsynced. A kill
@@ -49,6 +54,19 @@ _DISTRIBUTIONS = {
     "mujoco": ("mujoco",),
     "dm_control": ("dm-control", "dm_control"),
 }
+
+
+VERSIONED = ("metrics_version", "seed_scheme")
+
+
+def result_versions(manifest: dict[str, Any] | None) -> dict[str, int]:
+    """The metrics and seed versions of a manifest (``None``: this roachevo's)."""
+    if manifest is None:
+        from roachevo.seeding import SEED_SCHEME
+        from roachevo.sim.metrics import METRICS_VERSION
+
+        return {"metrics_version": METRICS_VERSION, "seed_scheme": SEED_SCHEME}
+    return {key: int(manifest.get(key, 1)) for key in VERSIONED}
 
 
 class StoreError(Exception):
@@ -144,6 +162,7 @@ def new_manifest(
         "generations_planned": int(generations_planned),
         "generations_done": 0,
         "message": "",
+        **result_versions(None),
     }
 
 
@@ -204,6 +223,9 @@ def check_manifest(path: Path, data: dict[str, Any]) -> None:
         "generations_done": int,
         "message": str,
     }
+    for key in VERSIONED:
+        if key in data:
+            types[key] = int
     for key, kind in types.items():
         if not isinstance(data[key], kind) or isinstance(data[key], bool):
             raise StoreError(f"{path}: field {key!r} has the wrong type ({data[key]!r})")

@@ -2,7 +2,8 @@
 
     spec.yaml            the canonical resolved spec (``LoadedSpec.canonical_yaml()``), written once
     manifest.json        name, spec hash, status, versions, progress (see ``manifest.py``)
-    run.sqlite           evaluations and generation summaries (see ``database.py``)
+    run.sqlite           evaluations, their episodes and generation summaries (``database.py``)
+    validation.json      held-out validation of the best designs (``validation.py``), once done
     checkpoint.pt        the loop's latest state, self-verifying (see ``checkpoint.py``)
     checkpoint.prev.pt   the one before it, the fallback when the latest is damaged
     .lock                the writer's flock (see ``lock.py``)
@@ -15,6 +16,8 @@ real name (only a hidden leftover, safe to delete). Writers hold :meth:`RunDir.l
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import re
 import shutil
@@ -22,29 +25,33 @@ from pathlib import Path
 from typing import Any
 
 from roachevo.spec.errors import SpecError
-from roachevo.spec.loader import LoadedSpec, load_text
+from roachevo.spec.loader import LoadedSpec, legacy_spec_hash, load_text
 from roachevo.store import checkpoint
 from roachevo.store.database import Database, open_readonly
 from roachevo.store.lock import RunLock
 from roachevo.store.manifest import (
     FIELDS,
+    VERSIONED,
     StoreError,
+    atomic_write,
     fsync_dir,
     new_manifest,
     os_problem,
     read_manifest,
+    result_versions,
     utc_now,
     write_fsync,
     write_manifest,
 )
 
 SPEC = "spec.yaml"
+VALIDATION = "validation.json"
 MANIFEST = "manifest.json"
 DATABASE = "run.sqlite"
 CHECKPOINT = "checkpoint.pt"
 PREVIOUS = "checkpoint.prev.pt"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
-_READ_ONLY = ("format_version", "name", "spec_hash", "created", "versions")
+_READ_ONLY = ("format_version", "name", "spec_hash", "created", "versions", *VERSIONED)
 
 
 def is_run_dir(path: str | Path) -> bool:
@@ -165,7 +172,10 @@ class RunDir:
         except SpecError as exc:
             first = exc.problems[0] if exc.problems else "invalid"
             raise StoreError(f"{self.spec_path}: no longer a valid spec ({first})") from None
-        if loaded.hash != self.spec_hash:
+        legacy = self.versions()["metrics_version"] == 1
+        if loaded.hash != self.spec_hash and not (
+            legacy and legacy_spec_hash(loaded.spec) == self.spec_hash
+        ):
             raise StoreError(
                 f"{self.spec_path}: its hash differs from the one in {MANIFEST}; the file was "
                 "edited, or this roachevo resolves specs differently from the one that "
@@ -176,6 +186,23 @@ class RunDir:
     def manifest(self) -> dict[str, Any]:
         """A fresh read of ``manifest.json``."""
         return read_manifest(self.manifest_path)
+
+    def versions(self) -> dict[str, int]:
+        """``{"metrics_version", "seed_scheme"}`` the run was made with (1 and 1 before 0.2)."""
+        return result_versions(self.manifest())
+
+    def check_continuable(self) -> None:
+        """Refuse to continue a run whose metrics or seeds this roachevo computes otherwise."""
+        made = self.versions()
+        here = result_versions(None)
+        if made != here:
+            raise StoreError(
+                f"{self.path}: made with metrics_version {made['metrics_version']} and "
+                f"seed_scheme {made['seed_scheme']}; this roachevo computes metrics_version "
+                f"{here['metrics_version']} and seed_scheme {here['seed_scheme']} and never "
+                "continues a run with other numbers: start it again with `roachevo run`, or "
+                f"re-score its designs with `roachevo verify {self.path}`"
+            )
 
     def update_manifest(self, **fields: Any) -> dict[str, Any]:
         """Change some fields (``updated`` is set to now); written atomically; returns it all."""
@@ -198,6 +225,35 @@ class RunDir:
         """The run's lock, to be used as ``with run.lock(): ...``."""
         return RunLock(self.path)
 
+    @property
+    def validation_path(self) -> Path:
+        return self.path / VALIDATION
+
+    def save_validation(self, result: dict[str, Any]) -> None:
+        """Write ``validation.json`` atomically, with the SHA-256 of its content inside."""
+        body = {k: v for k, v in result.items() if k != "checksum"}
+        data = {**body, "checksum": _json_digest(body)}
+        text = json.dumps(data, indent=1, sort_keys=True, allow_nan=False) + "\n"
+        atomic_write(self.validation_path, text.encode("utf-8"), what="writing the validation")
+
+    def load_validation(self) -> dict[str, Any] | None:
+        """The run's validation, or ``None`` when it has none; a damaged file is an error."""
+        path = self.validation_path
+        if not path.is_file():
+            return None
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise StoreError(f"{path}: cannot read: {exc}") from None
+        if not isinstance(data, dict) or data.get("checksum") != _json_digest(
+            {k: v for k, v in data.items() if k != "checksum"}
+        ):
+            raise StoreError(
+                f"{path}: does not match its checksum (edited by hand or corrupted); "
+                f"redo it with `roachevo verify {self.path}`"
+            )
+        return data
+
     def save_checkpoint(self, generation: int, state: Any) -> None:
         """Atomically save the loop's state after ``generation`` (see ``checkpoint.py``)."""
         checkpoint.save_checkpoint(
@@ -216,6 +272,11 @@ class RunDir:
 
     def __repr__(self) -> str:
         return f"RunDir({str(self.path)!r})"
+
+
+def _json_digest(data: dict[str, Any]) -> str:
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _refuse_existing(target: Path, name: str) -> None:

@@ -1,0 +1,45 @@
+"""``roachevo verify``: (re)do a finished run's held-out validation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from roachevo.cli.console import err, fail, print_json
+from roachevo.cli.run_commands import WorkersOption
+from roachevo.cli.spec_commands import JsonOption
+
+
+def verify(
+    run_dir: Annotated[Path, typer.Argument(metavar="RUN_DIR", help="A run directory.")],
+    episodes: Annotated[
+        int | None,
+        typer.Option("--episodes", min=1, help="Held-out episodes per design (default: spec's)."),
+    ] = None,
+    top_k: Annotated[
+        int | None,
+        typer.Option("--top-k", min=1, help="Distinct best search designs (default: spec's)."),
+    ] = None,
+    workers: WorkersOption = None,
+    json_: JsonOption = False,
+) -> None:
+    """Validate a run's best designs and the standard leg on held-out episodes (paired)."""
+    from roachevo.cli.runner import verify_run
+    from roachevo.report.summary import validation_summary
+    from roachevo.report.validation_table import validation_sentence, validation_table
+    from roachevo.store import StoreError
+
+    try:
+        result = verify_run(run_dir, episodes, top_k, workers)
+    except StoreError as exc:
+        raise fail([str(exc)]) from None
+    except KeyboardInterrupt:
+        err.print("interrupted; validation.json is unchanged", markup=False)
+        raise typer.Exit(130) from None
+    if json_:
+        print_json(validation_summary(result))
+        return
+    err.print(validation_table(result))
+    err.print(validation_sentence(result), markup=False)

@@ -1,0 +1,82 @@
+"""The held-out validation of a run as a rich table and as plain sentences."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.table import Table
+
+from roachevo.report.tables import fmt
+
+
+def design_label(entry: dict[str, Any], rank: int) -> str:
+    """``#k g<generation>`` for a search design, or ``standard``."""
+    if entry.get("role") == "standard":
+        return "standard"
+    generation = entry.get("generation")
+    return f"#{rank}" + (f" g{generation}" if generation is not None else "")
+
+
+def _ci(ci: list[float] | None) -> str:
+    return "" if not ci else f" [{ci[0]:.4g}, {ci[1]:.4g}]"
+
+
+def validation_table(validation: dict[str, Any]) -> Table:
+    """One row per validated design: search objective, validated mean [95 % CI], failures,
+    paired difference to the standard leg [95 % CI], p and the verdict in words."""
+    n = validation["episodes"]
+    title = (
+        f"Held-out validation ({n} paired episode(s) per design; objective [-], lower is "
+        "better; * = validated best)"
+    )
+    table = Table(title=title, header_style="bold")
+    table.add_column("design")
+    for name in ("search obj.", "validated obj. [95 % CI]", "failed"):
+        table.add_column(name, justify="right")
+    for name in ("vs standard [95 % CI]", "p", "verdict"):
+        table.add_column(name, justify="right")
+    best = validation.get("best")
+    for i, entry in enumerate(validation["designs"]):
+        label = design_label(entry, i + 1) + (" *" if i == best else "")
+        vs = entry.get("vs_standard") or {}
+        p = vs.get("p")
+        difference = vs.get("difference")
+        table.add_row(
+            label,
+            fmt(entry.get("search_objective")),
+            fmt(entry.get("objective")) + _ci(entry.get("ci")),
+            f"{entry.get('failures', 0)}/{n}",
+            ("-" if difference is None else f"{difference:+.4g}") + _ci(vs.get("ci")),
+            "-" if p is None else f"{p:.2g}",
+            vs.get("verdict", "-") if vs else "reference",
+        )
+    return table
+
+
+def validation_sentence(validation: dict[str, Any]) -> str:
+    """The validated best against the standard leg, in plain words."""
+    best = validation.get("best")
+    if best is None:
+        return "validation: no search design survived the held-out episodes"
+    entry = validation["designs"][best]
+    vs = entry.get("vs_standard") or {}
+    verdict = vs.get("verdict", "not tested")
+    n = validation["episodes"]
+    if verdict == "not tested":
+        why = "nothing varies between episodes" if not validation.get("varies") else "too few"
+        return (
+            f"validated best: {fmt(entry['objective'])} vs the standard leg's "
+            f"{fmt(validation['designs'][-1]['objective'])} on {n} held-out episode(s); "
+            f"not tested ({why})"
+        )
+    words = {
+        "better": "better than the standard leg",
+        "worse": "worse than the standard leg",
+        "within noise": "within noise of the standard leg",
+    }[verdict]
+    return (
+        f"validated best is {words}: difference {vs['difference']:+.4g} "
+        f"(95 % CI{_ci(vs['ci'])}, paired t-test p = {vs['p']:.2g}, {vs['pairs']} paired "
+        f"held-out episodes); {validation['evaluated_episodes']} validation episodes are not "
+        "counted as search budget"
+    )

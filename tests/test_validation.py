@@ -1,0 +1,238 @@
+"""Runs under variation: paired episode seeds, stored episodes, held-out validation, versions."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+from typer.testing import CliRunner
+
+from roachevo.cli.app import app
+from roachevo.design.record import Design
+from roachevo.evolve.validation import distinct_best, paired_difference, t_interval
+from roachevo.seeding import EVALUATION, derive_seed
+from roachevo.store import RunDir
+
+from .conftest import ROOT, run_rows
+from .test_run import KILLER
+
+runner = CliRunner()
+QUICK = str(ROOT / "examples" / "quickstart.yaml")
+FIXTURE = ROOT / "tests" / "fixtures" / "runs" / "v01-quickstart"
+VARIED = [
+    "conditions={terrain: {friction: {min: 0.6, max: 1.0}}, start: {position_noise: 0.004, "
+    "gait_phase: {min: 0, max: 3}}, robot: {payload: {min: 0, max: 0.05}}}",
+    "evaluation.episodes=3",
+    "evolution.generations=2",
+    "optimiser.population=3",
+    "optimiser.iterations=2",
+    "episode.steps=300",
+    "validation.episodes=4",
+    "validation.top_k=2",
+]
+SETS = [arg for value in VARIED for arg in ("--set", value)]
+
+
+def cli(*args: str):
+    result = runner.invoke(app, list(args))
+    assert "Traceback" not in result.output, result.output
+    return result
+
+
+@pytest.fixture(scope="module")
+def varied(tmp_path_factory) -> Path:
+    runs = tmp_path_factory.mktemp("varied")
+    result = cli("run", QUICK, "--runs-dir", str(runs), *SETS, "--json")
+    assert result.exit_code == 0, result.stderr
+    return runs / "quickstart"
+
+
+# -- statistics ---------------------------------------------------------------------------------
+def test_paired_difference_matches_the_t_distribution_by_hand() -> None:
+    a = [1.0, 2.0, 3.5, 4.0, 5.5]
+    b = [1.5, 2.1, 3.0, 4.6, 6.5]
+    d = np.subtract(a, b)
+    out = paired_difference(a, b)
+    se = d.std(ddof=1) / math.sqrt(len(d))
+    half = stats.t.ppf(0.975, len(d) - 1) * se
+    assert out["difference"] == pytest.approx(d.mean())
+    assert out["ci"] == pytest.approx([d.mean() - half, d.mean() + half])
+    t = d.mean() / se
+    assert out["p"] == pytest.approx(2 * stats.t.sf(abs(t), len(d) - 1))
+    assert out["verdict"] == "within noise" and out["pairs"] == 5
+    better = paired_difference([x - 1.0 for x in b], b)
+    assert better["verdict"] == "better" and better["p"] == 0.0
+    worse = paired_difference([x + 0.5 + 0.01 * i for i, x in enumerate(b)], b)
+    assert worse["verdict"] == "worse" and worse["p"] < 0.01
+    failed = paired_difference([math.inf, 1.0], [1.0, 1.0])
+    assert failed["pairs"] == 1 and failed["verdict"] == "not tested"
+    assert t_interval([1.0]) is None
+
+
+def test_distinct_best_skips_duplicates_and_failures() -> None:
+    a, b, c = ({**Design().to_dict(), "mass": m} for m in (0.001, 0.002, 0.003))
+    rows = [(a, 0.5, 0), (b, math.inf, 0), (a, 0.4, 1), (c, 0.6, 1)]
+    best = distinct_best(rows, 5)
+    assert [x.search_objective for x in best] == [0.4, 0.6]
+    assert [x.generation for x in best] == [1, 1]
+    assert [x.design.mass for x in best] == [0.001, 0.003]
+    assert len(distinct_best(rows, 1)) == 1
+
+
+# -- a run under variation ----------------------------------------------------------------------
+@pytest.mark.slow
+def test_every_design_of_an_iteration_meets_the_same_conditions(varied: Path) -> None:
+    with RunDir.open(varied).database(readonly=True) as db:
+        evaluations = db.evaluations()
+        episodes = db.episodes()
+    assert len(episodes) == 3 * len(evaluations)
+    for g in range(2):
+        iteration0 = [derive_seed(0, EVALUATION, g, 0, 0, e) for e in range(3)]
+        for i in range(2):
+            seeds = {r.seeds for r in evaluations if (r.generation, r.iteration) == (g, i)}
+            assert len(seeds) == 1
+        standard = [r for r in evaluations if r.role == "standard" and r.generation == g]
+        assert list(standard[0].seeds) == iteration0
+    by_seed: dict[int, set[str]] = {}
+    for row in episodes:
+        by_seed.setdefault(row.seed, set()).add(json.dumps(row.conditions, sort_keys=True))
+        assert set(row.conditions) == {"friction", "position_noise", "gait_phase", "payload"}
+    assert all(len(c) == 1 for c in by_seed.values())  # same seed, same conditions
+    assert len(by_seed) == 2 * 2 * 3  # generations x iterations x episodes
+    # the aggregate is the mean over the stored episodes
+    row = next(r for r in evaluations if r.role == "search" and math.isfinite(r.objective))
+    mine = [
+        e
+        for e in episodes
+        if (e.generation, e.iteration, e.candidate, e.role)
+        == (row.generation, row.iteration, row.candidate, row.role)
+    ]
+    assert row.objective == pytest.approx(np.mean([e.objective for e in mine]), rel=1e-12)
+
+
+@pytest.mark.slow
+def test_validation_is_held_out_paired_and_shown(varied: Path) -> None:
+    summary = json.loads(cli("show", str(varied), "--json").stdout)
+    validation = summary["validation"]
+    assert validation["episodes"] == 4 and validation["varies"] is True
+    designs = validation["designs"]
+    assert [d["role"] for d in designs] == ["search", "search", "standard"]
+    for d in designs:
+        assert set(d) >= {"design", "objective", "ci", "metrics", "vs_standard"}
+    for d in designs[:-1]:
+        assert set(d["vs_standard"]) >= {"difference", "ci", "p"}
+    assert designs[0]["design"] != designs[1]["design"]
+    assert summary["best"]["source"] == "validated"
+    assert summary["search_best"]["source"] == "search"
+    assert summary["metrics_version"] == 2 and summary["seed_scheme"] == 2
+    stored = RunDir.open(varied).load_validation()
+    assert stored is not None
+    with RunDir.open(varied).database(readonly=True) as db:
+        search_seeds = {s for r in db.evaluations() for s in r.seeds}
+    assert not set(stored["seeds"]) & search_seeds
+    best = designs[validation["best"]]
+    failures = [d["failures"] for d in designs[:-1]]
+    assert best["failures"] == min(failures)
+
+
+@pytest.mark.slow
+def test_verify_redoes_the_validation_identically(varied: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(varied, copy)
+    before = (copy / "validation.json").read_text()
+    result = cli("verify", str(copy), "--json")
+    assert result.exit_code == 0, result.stderr
+    assert (copy / "validation.json").read_text() == before
+    more = cli("verify", str(copy), "--episodes", "6", "--top-k", "1")
+    assert more.exit_code == 0, more.stderr
+    assert "Held-out validation" in more.stderr
+    assert any(word in more.stderr for word in ("within noise", "better", "worse"))
+    data = json.loads((copy / "validation.json").read_text())
+    assert data["episodes"] == 6 and len(data["designs"]) == 2
+
+
+@pytest.mark.slow
+def test_process_backend_matches_serial_under_variation(varied: Path, tmp_path: Path) -> None:
+    result = cli(
+        "run",
+        QUICK,
+        "--runs-dir",
+        str(tmp_path),
+        *SETS,
+        "--set",
+        "evaluation.backend=process",
+        "--workers",
+        "2",
+    )
+    assert result.exit_code == 0, result.stderr
+    assert run_rows(tmp_path / "quickstart") == run_rows(varied)
+    a = json.loads((tmp_path / "quickstart" / "validation.json").read_text())
+    b = json.loads((varied / "validation.json").read_text())
+    assert a == b
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("mode", "count"), [("evaluations", 3), ("checkpoint", 1)])
+def test_sigkill_then_resume_under_variation_equals_the_uninterrupted_run(
+    varied: Path, tmp_path: Path, mode: str, count: int
+) -> None:
+    script = tmp_path / "killer.py"
+    script.write_text(KILLER)
+    args = ["run", QUICK, "--runs-dir", str(tmp_path), *SETS]
+    proc = subprocess.run(
+        [sys.executable, str(script), mode, str(count), *args], capture_output=True, text=True
+    )
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    run_dir = tmp_path / "quickstart"
+    result = cli("resume", str(run_dir))
+    assert result.exit_code == 0, result.stderr
+    assert run_rows(run_dir) == run_rows(varied)
+    assert (run_dir / "validation.json").read_text() == (varied / "validation.json").read_text()
+
+
+# -- runs made by roachevo 0.1 --------------------------------------------------------------------
+@pytest.fixture
+def old_run(tmp_path: Path) -> Path:
+    target = tmp_path / "v01-quickstart"
+    shutil.copytree(FIXTURE, target)
+    return target
+
+
+def test_an_old_run_shows_with_its_versions(old_run: Path) -> None:
+    result = cli("show", str(old_run), "--json")
+    assert result.exit_code == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["metrics_version"] == 1 and summary["seed_scheme"] == 1
+    assert summary["metrics_position"] == "torso" and summary["validation"] is None
+    assert summary["best"]["source"] == "search" and summary["generations_done"] == 2
+
+
+def test_an_old_run_is_never_continued_with_new_metrics(old_run: Path) -> None:
+    before = run_rows(old_run)
+    for args in (["resume", str(old_run)], ["resume", str(old_run), "--generations", "3"]):
+        result = cli(*args)
+        assert result.exit_code == 2
+        line = result.stderr.strip().splitlines()[-1]
+        assert "metrics_version 1 and seed_scheme 1" in line and "metrics_version 2" in line
+    assert run_rows(old_run) == before
+
+
+@pytest.mark.slow
+def test_verify_scores_an_old_run_with_the_new_metrics(old_run: Path) -> None:
+    before = run_rows(old_run)
+    result = cli("verify", str(old_run), "--json", "--top-k", "2")
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert data["metrics_version"] == 2 and data["episodes"] == 1  # nothing varies
+    assert len(data["designs"]) == 3
+    assert run_rows(old_run) == before  # the run's own rows are untouched
+    summary = json.loads(cli("show", str(old_run), "--json").stdout)
+    assert summary["best"]["source"] == "validated"
