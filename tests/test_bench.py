@@ -57,3 +57,91 @@ def test_evaluate_bench_prints_ratios_and_the_ceiling() -> None:
         assert vs_floor == pytest.approx(roachevo / floor, rel=0.05, abs=0.006)
         assert vs_dm == pytest.approx(roachevo / dm, rel=0.05, abs=0.006)
         assert ceiling == pytest.approx(floor / dm, rel=0.05, abs=0.006)
+
+
+def test_startup_bench_times_each_case_against_the_bare_interpreter() -> None:
+    out = _bench("startup.py", "--repeats", "1", "--importtime", "roachevo.cli.runner")
+    rows = {
+        label: line[len(label) :].split()
+        for line in out.splitlines()
+        for label in ("python -c pass (baseline)", "roachevo --help", "import torch", "import cma")
+        if line.startswith(label)
+    }
+    assert len(rows) == 4
+    assert float(rows["python -c pass (baseline)"][1]) == 0.0
+    for wall, over, mib in rows.values():
+        assert float(wall) > 0 and float(over) >= 0 and float(mib) > 0
+    breakdown = out.split("-X importtime):", 1)[1].split()
+    assert breakdown[0] == "roachevo.cli.runner" and float(breakdown[1]) > 0
+
+
+def test_breakdown_bench_splits_an_episode_into_parts() -> None:
+    out = _bench("breakdown.py", "--spec", "flat-straight", "--repeats", "1")
+    assert "flat-straight, physics step 1 ms x 3, 800 control steps" in out
+    ms = {}
+    for line in out.splitlines()[2:]:
+        match = re.match(r"\s+(\S.*?)\s+(-?\d+\.\d+) ms\s+(-?\d+\.\d+)%", line)
+        if match:
+            ms[match.group(1)] = float(match.group(2))
+    assert list(ms) == [
+        "compile", "closed loop", "physics", "initial state", "Python", "metrics", "other"
+    ]  # fmt: skip
+    assert ms["physics"] + ms["initial state"] + ms["Python"] == pytest.approx(
+        ms["closed loop"], abs=0.02
+    )
+    assert min(ms["compile"], ms["physics"], ms["metrics"]) > 0
+    assert re.search(r"physics .* \d+\.\d us per physics step", out)
+
+
+def test_walker_bench_prints_every_section_for_flat_and_hills() -> None:
+    out = _bench("walker.py", "--repeats", "1")
+    for header in ("build", "episode", "solver", "calls"):
+        assert re.search(rf"^{header} +flat +hills$", out, re.MULTILINE)
+    values = {
+        key.strip(): (cells[0], cells[1])
+        for key, *cells in (
+            line.rsplit(maxsplit=2) for line in out.splitlines()[3:] if line and "flat" not in line
+        )
+    }
+    assert values["heightfield as XML text instead"][0] == "-"  # no heightfield on flat
+    for key in ("build_model", "1 ms x 3: mj_step loop + Gait", "Gait.step [us]"):
+        assert float(values[key][0]) > 0 and float(values[key][1]) > 0
+    for cell in values["Newton iterations per physics step, mean [-]"]:
+        assert 1.0 <= float(cell) <= 30.0
+
+
+def test_gait_bench_describes_the_standard_robot() -> None:
+    out = _bench("gait.py", "--section", "terrain", "servos", "cones", "path")
+    speed, tilt = (float(v) for v in re.search(r"^flat +(\S+) +(\S+)", out, re.M).groups())
+    assert 0.1 < speed < 0.4 and tilt < 45.0  # [m/s], [deg]
+    assert re.search(r"at the limit \d+\.\d% of the time", out)
+    for line in re.findall(r"^  (?:0\.02|0\.1|0\.3|0\.8) .*$", out, re.M):
+        assert float(line.split()[1]) == pytest.approx(1.0, abs=0.01)  # elliptic: isotropic
+    offsets = re.findall(r"^\S+, \S+ +(\d+\.\d+)cm", out, re.M)
+    assert len(offsets) == 8 and max(float(v) for v in offsets) < 4.0
+
+
+def test_variation_bench_prints_rates_and_the_ratio() -> None:
+    out = _bench("variation.py", "--generations", "1", "--terrain", "flat")
+    rows = [line.split() for line in out.splitlines() if line.startswith("flat ")]
+    nominal, robust, ratio = rows
+    assert nominal[1] == "nominal" and robust[1] == "robust"
+    assert nominal[2] == robust[2]  # the same episodes: random search, same seed
+    rates = [float(nominal[4]), float(robust[4])]
+    shown = float(ratio[-4].rstrip("x"))
+    assert shown == pytest.approx(rates[1] / rates[0], abs=0.006)
+
+
+def test_variation_study_validates_every_run_on_the_same_held_out_episodes(tmp_path) -> None:
+    out_file = tmp_path / "study.json"
+    args = ["--terrain", "flat", "--seeds", "1", "--generations", "1", "--population", "3"]
+    args += ["--iterations", "1", "--top-k", "2", "--episodes", "3", "--out", str(out_file)]
+    _bench("variation_study.py", *args)
+    import json
+
+    data = json.loads(out_file.read_text())
+    nominal, robust = data["flat"]["nominal"][0], data["flat"]["robust"][0]
+    assert nominal["standard"]["validated"] == robust["standard"]["validated"]  # same episodes
+    for entry in (nominal, robust):
+        assert len(entry["failures_top_k"]) == 2
+        assert set(entry["search_best"]["vs_standard"]) >= {"difference", "ci", "p", "verdict"}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import statistics
 
 import pytest
 from typer.testing import CliRunner
@@ -77,3 +78,60 @@ def test_a_failed_evaluation_exits_1_with_the_reason(tmp_path) -> None:
     )
     assert result.exit_code == 1
     assert "evaluation failed: body flipped" in result.stderr
+
+
+VARY = ["--set", "conditions={start: {position_noise: 0.005}}", "--set", "episode.steps=200"]
+
+
+def test_episodes_under_varying_conditions_print_a_confidence_interval(tmp_path) -> None:
+    from scipy import stats as scipy_stats
+
+    args = ["evaluate", FLAT, "--episodes", "4", *VARY, "--design", "random", "--compare-standard"]
+    data = json.loads(runner.invoke(app, [*args, "--json"]).stdout)
+    mine = [e["objective"] for e in data["episodes"]]
+    theirs = [e["objective"] for e in data["standard"]["episodes"]]
+    assert len(set(mine)) == 4 and data["seeds"] == data["standard"]["seeds"]
+    # the 95 % Student-t interval, computed independently: mean +- t(0.975, 3) s / sqrt(4)
+    half = scipy_stats.t.ppf(0.975, 3) * statistics.stdev(mine) / 2
+    assert data["ci"] == pytest.approx([statistics.mean(mine) - half, statistics.mean(mine) + half])
+    assert data["objective"] == pytest.approx(statistics.mean(mine))
+    spread = data["spread"]["deviation"]
+    deviations = [e["metrics"]["deviation"] for e in data["episodes"]]
+    assert (spread["min"], spread["max"], spread["n"]) == (min(deviations), max(deviations), 4)
+    assert spread["std"] == pytest.approx(statistics.stdev(deviations))
+    vs = data["vs_standard"]
+    differences = [a - b for a, b in zip(mine, theirs, strict=True)]
+    assert vs["difference"] == pytest.approx(statistics.mean(differences))
+    assert vs["p"] == pytest.approx(scipy_stats.ttest_rel(mine, theirs).pvalue)
+    expected = "worse" if vs["ci"][0] > 0 else "better" if vs["ci"][1] < 0 else "within noise"
+    assert vs["verdict"] == expected and vs["pairs"] == 4
+
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.stderr
+    text = result.stderr
+    assert f"random: objective {statistics.mean(mine):.4g} ± {half:.2g} (mean ± 95 % CI " in text
+    assert "half-width, Student t, 4 episodes;" in text
+    assert "random: spread over 4 episodes" in text and "standard: spread over 4" in text
+    assert "│ energy               │ J    │" in text
+    assert f"random - standard: {vs['difference']:+.4g} (95 % CI {vs['ci'][0]:+.4g} to " in text
+    assert f"paired t-test p = {vs['p']:.2g} over 4 paired episodes: {expected}" in text
+    assert "warning" not in text
+
+
+def test_identical_episodes_are_warned_once() -> None:
+    result = runner.invoke(
+        app, ["evaluate", FLAT, "--episodes", "3", "--set", "episode.steps=200", "--json"]
+    )
+    assert result.exit_code == 0, result.stderr
+    warnings = [line for line in result.stderr.splitlines() if "identical" in line]
+    assert warnings == [
+        "warning: nothing varies between episodes, so all 3 episodes are identical (add a "
+        "conditions: section to vary them, or use --episodes 1)"
+    ]
+    data = json.loads(result.stdout)
+    assert (
+        len({e["objective"] for e in data["episodes"]}) == 1
+        and data["spread"]["objective"]["std"] == 0.0
+    )
+    one = runner.invoke(app, ["evaluate", FLAT, "--set", "episode.steps=200"])
+    assert "warning" not in one.stderr and "±" not in one.stderr

@@ -86,6 +86,56 @@ def make_run(
     return run.path
 
 
+def validate(path: Path, objective: float, standard: float = 0.5) -> dict[str, Any]:
+    """Write a ``validation.json`` (the format of ``roachevo.evolve.validation.validate``) whose
+    validated best is the run's best design with held-out mean ``objective``."""
+    run = RunDir.open(path)
+    with run.database(readonly=True) as db:
+        last = db.generations()[-1]
+    episodes = [objective - 0.01, objective, objective + 0.01, objective]  # mean: objective
+    reference = [standard - 0.01, standard, standard + 0.01, standard]
+    metrics = {"deviation": 3 * objective, "cost_of_transport": 9.0, "distance": 0.2}
+    difference = objective - standard
+
+    def entry(role: str, design: dict[str, Any], values: list[float]) -> dict[str, Any]:
+        mean = sum(values) / 4
+        return {
+            "role": role,
+            "design": design,
+            "search_objective": last.best_so_far if role == "search" else None,
+            "generation": last.generation if role == "search" else None,
+            "objective": mean,
+            "ci": [mean - 0.013, mean + 0.013],
+            "std": 0.008,
+            "failures": 0,
+            "failure": None,
+            "metrics": metrics,
+            "episode_objectives": values,
+        }
+
+    best = entry("search", last.best_design, episodes)
+    best["vs_standard"] = {
+        "difference": difference,
+        "ci": [difference, difference],
+        "p": 0.0,
+        "pairs": 4,
+        "verdict": "better" if difference < 0 else "worse",
+    }
+    result = {
+        "format_version": 1,
+        "episodes": 4,
+        "requested_episodes": 4,
+        "varies": True,
+        "seeds": [11, 12, 13, 14],
+        "level": 0.95,
+        "designs": [best, {**entry("standard", CUBE, reference), "vs_standard": None}],
+        "best": 0,
+        "evaluated_episodes": 8,
+    }
+    run.save_validation(result)
+    return result
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """runs/reinforce-s0..4, runs/hill-s0..4 (hill_climb) and runs/hilly (one run on hills)."""
@@ -211,7 +261,7 @@ def test_sentence_in_plain_words() -> None:
     ci = pair["ci"]
     assert pair["wins"] == {"wins": 5, "of": 5, "by_seed": True}
     assert pair["sentence"] == (
-        "reinforce is better than hill_climb in 5 of 5 seeds (lower objective); "
+        "reinforce is better than hill_climb in 5 of 5 seeds on the objective; "
         f"median difference -0.0500 (95 % CI {ci['low']:.4f} to {ci['high']:.4f}); "
         "Mann-Whitney U = 0, p = 0.0079 (exact); Cliff's delta = -1.00 (large)"
     )
@@ -220,9 +270,30 @@ def test_sentence_in_plain_words() -> None:
     one = stats.compare_samples(stats.Sample("x", (0.2,), (0,)), stats.Sample("y", (0.1,), (1,)))
     assert one["mann_whitney"] is None and one["ci"] is None
     assert one["sentence"] == (
-        "x is worse than y (higher objective); difference 0.100; "
+        "x is worse than y on the objective (lower is better); difference 0.100; "
         "no test is possible with one seed (x and y each have a single run)"
     )
+    assert pair["within_noise"] is False and one["within_noise"] is None
+
+
+def test_a_difference_inside_its_ci_is_within_noise_whatever_the_effect_size() -> None:
+    # b is a shifted by 0.0007: Cliff's delta = (6 - 19) / 25 = -0.52, "large" by Romano's
+    # thresholds, yet the bootstrap CI of the median difference contains 0
+    a = (0.2990, 0.2995, 0.3000, 0.3005, 0.3010)
+    b = tuple(v + 0.0007 for v in a)
+    seeds = (0, 1, 2, 3, 4)
+    pair = stats.compare_samples(
+        stats.Sample("a", a, seeds), stats.Sample("b", b, seeds), "validated objective"
+    )
+    assert (pair["cliffs_delta"], pair["magnitude"]) == (pytest.approx(-0.52), "large")
+    assert pair["ci"]["low"] < 0.0 < pair["ci"]["high"] and pair["within_noise"] is True
+    assert pair["objective"] == "validated objective"
+    assert pair["sentence"].startswith(
+        "within noise: a vs b on the validated objective, median difference -0.000"
+    )
+    assert "which contains 0); a is lower in 5 of 5 seeds;" in pair["sentence"]
+    assert pair["sentence"].endswith("Cliff's delta = -0.52 (large)")
+    assert "better" not in pair["sentence"]
 
 
 # --- hand-made runs -----------------------------------------------------------------------
@@ -295,6 +366,88 @@ def test_a_glob_expanded_by_the_shell_is_pointed_out(runs: Path) -> None:
     assert any("quote the glob ('reinforce-s*')" in n for n in comparison.notes)
 
 
+def test_validated_runs_compare_their_held_out_objective(tmp_path: Path) -> None:
+    group = tmp_path / "group"
+    for seed in range(5):
+        path = make_run(group, f"r-s{seed}", REINFORCE[seed], seed=seed)
+        if seed < 2:
+            validate(path, 0.4 + 0.01 * seed, standard=0.45)
+    single = make_run(tmp_path / "single", "v", 0.2, seed=7)
+    validate(single, 0.35)
+    comparison = build_comparison([str(group), str(single)])
+    data = comparison.as_dict()
+    mixed, alone = data["groups"]
+    assert mixed["objective"] == "validated objective (2 of 5 runs, others: search objective)"
+    assert alone["objective"] == "validated objective" and alone["validated_runs"] == 1
+    # a validated run's final objective is its validated best's held-out mean, not the search's
+    assert alone["final_objective"]["median"] == pytest.approx(0.35)
+    assert alone["search_objective"]["median"] == pytest.approx(0.2)
+    assert alone["standard_objective"]["median"] == pytest.approx(0.5)
+    assert alone["best"]["source"] == "validated" and alone["best"]["ci"] == pytest.approx(
+        [0.337, 0.363]
+    )
+    finals = sorted(r["final_objective"] for r in mixed["runs"])
+    assert finals == pytest.approx(sorted([0.4, 0.41, *REINFORCE[2:]]))
+    assert [r["objective_source"] for r in mixed["runs"]] == ["validated"] * 2 + ["search"] * 3
+    assert mixed["validated_objective"]["median"] == pytest.approx(0.405)
+    [pair] = data["pairs"]
+    assert pair["objective"] == "validated objective (3 of 6 runs, others: search objective)"
+    assert "on the validated objective (3 of 6 runs" in pair["sentence"]
+    assert any("the groups compare different objectives" in n for n in data["notes"])
+    assert data["mixed_versions"] is None
+    assert comparison.curves[1].validated == pytest.approx(0.35)
+    fig = learning_figure(comparison.curves)
+    labels = [line.get_label() for line in fig.axes[0].get_lines()]
+    assert "v: validated objective" in labels
+    assert "group: validated objective (median of 2 of 5 runs)" in labels
+    assert "validated" in fig.axes[0].get_ylabel() and "search" in fig.axes[0].get_ylabel()
+
+
+def test_tables_label_the_objective(tmp_path: Path) -> None:
+    searched = make_run(tmp_path, "searched", 0.3)
+    validated = make_run(tmp_path, "validated", 0.2, seed=1)
+    validate(validated, 0.25)
+    out = tmp_path / "cmp"
+    result = runner.invoke(_app(), ["compare", str(searched), str(validated), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    for text in (
+        "search objective",
+        "validated objective",
+        "Final objective is",
+        "Search objective (best)",
+        "Validated objective",
+        "0.25 ± 0.013",
+        "searched is worse than validated on the validated objective (1 of 2 runs, others: "
+        "search objective)",
+    ):
+        assert text in result.stderr, text
+    assert "warning" not in result.stderr
+
+
+def test_mixed_versions_are_warned(tmp_path: Path) -> None:
+    old = tmp_path / "runs" / "v01-quickstart"
+    shutil.copytree(ROOT / "tests" / "fixtures" / "runs" / "v01-quickstart", old)
+    new = make_run(tmp_path / "runs", "new", 0.25)
+    out = tmp_path / "cmp"
+    result = runner.invoke(_app(), ["compare", str(old), str(new), "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    warnings = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+    assert warnings == [
+        "warning: the runs mix metrics_version 1 (v01-quickstart) and 2 (new); seed_scheme 1 "
+        "(v01-quickstart) and 2 (new): their objectives were not computed the same way, so the "
+        "differences below partly measure roachevo's versions"
+    ]
+    data = json.loads((out / "comparison.json").read_text(encoding="utf-8"))
+    assert data["mixed_versions"]["metrics_version"] == {"1": ["v01-quickstart"], "2": ["new"]}
+    assert data["mixed_versions"]["seed_scheme"] == {"1": ["v01-quickstart"], "2": ["new"]}
+    old_group, new_group = data["groups"]
+    assert old_group["versions"] == {"metrics_version": [1], "seed_scheme": [1]}
+    assert new_group["versions"] == {"metrics_version": [2], "seed_scheme": [2]}
+    assert old_group["objective"] == "search objective"
+    assert old_group["final_objective"]["median"] == pytest.approx(0.3015229777551415, rel=1e-12)
+    assert "metrics" in data["scenario"]["differs"]  # 0.1 measured the torso, not the CoM
+
+
 def test_learning_curve_records_and_figure(runs: Path, tmp_path: Path) -> None:
     make_run(tmp_path / "short", "s0", 0.2, seed=0, generations=2)
     make_run(tmp_path / "short", "s1", 0.4, seed=1, generations=4)
@@ -341,14 +494,24 @@ def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path
         "groups",
         "pairs",
         "scenario",
+        "mixed_versions",
         "notes",
         "curves",
         "files",
     }
+    assert printed["format"] == "roachevo-compare/2" and printed["mixed_versions"] is None
+    assert [g["objective"] for g in printed["groups"]] == ["search objective"] * 2
+    assert printed["pairs"][0]["objective"] == "search objective"
     assert (out / "learning_curves.png").stat().st_size > 10_000
     tables = runner.invoke(_app(), [*args, "--out", str(out)])
     assert tables.exit_code == 0 and tables.stdout == ""
-    for text in ("Final results", "Table 5.3", "Primitive - sphere", "N m/rad", "in 5 of 5 seeds"):
+    for text in (
+        "Final results",
+        "Table 5.3",
+        "Primitive - sphere",
+        "N m/rad",
+        "in 5 of 5 seeds on the search objective",
+    ):
         assert text in tables.stderr
 
 
@@ -444,6 +607,12 @@ def test_compare_two_real_runs(tmp_path: Path) -> None:
     assert (a["optimisers"], b["optimisers"]) == (["reinforce"], ["hill_climb"])
     assert a["evaluations"]["median"] == b["evaluations"]["median"] == 8
     assert [len(c["generation"]) for c in data["curves"]] == [2, 2]
+    # a run validates its best designs at its end: compare uses the held-out objectives
+    assert a["objective"] == b["objective"] == "validated objective"
+    validation = json.loads((tmp_path / "a" / "validation.json").read_text(encoding="utf-8"))
+    best = validation["designs"][validation["best"]]
+    assert a["final_objective"]["median"] == pytest.approx(best["objective"])
+    assert a["best"]["design"] == best["design"]
     [pair] = data["pairs"]
     expected = a["final_objective"]["median"] - b["final_objective"]["median"]
     assert pair["difference"] == pytest.approx(expected) and pair["mann_whitney"] is None

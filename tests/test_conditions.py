@@ -122,11 +122,20 @@ def test_episodes_without_variation_warn(write) -> None:
 def test_no_conditions_draw_nothing_and_common_conditions_follow_variation() -> None:
     nominal = load_spec(HILLY).spec
     assert conditions.draw(nominal.conditions, 7) == {}
-    assert not nominal.conditions.vary and not nominal.common_conditions
+    assert not nominal.episodes_vary and not nominal.common_conditions
     robust = load_spec(ROBUST).spec
     assert robust.conditions.vary and robust.common_conditions
-    fixed = _spec("conditions: {start: {position_noise: 0.01}}")
-    assert not fixed.conditions.vary  # a fixed value is not variation
+    fixed = _spec("conditions: {robot: {payload: 0.01}, terrain: {friction: [0.7]}}")
+    assert not fixed.episodes_vary  # a fixed value is not variation
+    noisy = _spec("conditions: {start: {position_noise: 0.01}}")
+    assert noisy.episodes_vary and noisy.common_conditions  # a noise std is drawn afresh
+    assert not _spec("conditions: {start: {position_noise: 0}}").episodes_vary
+    sensor = _spec("controller: {kind: line_sensor, noise: 0.002}")
+    assert sensor.episodes_vary and not sensor.conditions.vary
+    silenced = _spec(
+        "controller: {kind: line_sensor, noise: 0.002}\nconditions: {sensing: {line_noise: 0}}"
+    )
+    assert not silenced.episodes_vary
 
 
 def test_draws_are_deterministic_within_bounds_and_choices() -> None:
@@ -242,3 +251,25 @@ def test_aggregates() -> None:
     with pytest.raises(ValueError, match="unknown aggregate"):
         aggregate(values, "best")
     assert math.isinf(aggregate([1.0, math.inf], "mean"))
+
+
+@pytest.mark.slow
+def test_the_dm_control_task_meets_the_same_conditions_bitwise() -> None:
+    from roachevo.sim.scenario import controller_from_spec
+    from roachevo.sim.task import make_environment
+
+    sc = Scenario.from_spec(load_spec(ROBUST, overrides=["episode.steps=300"]).spec)
+    design = design_from_source(sc.spec, "standard")
+    reference = run_episode(sc, design, 5, keep_recording=True)
+    assert reference.ok and reference.conditions["payload"] > 0.0
+    episode, _ = conditions.apply(sc, conditions.draw(sc.conditions, 5))
+    controller = controller_from_spec(episode.controller, episode.path)  # the noisy sensor
+    controller.reset(5)
+    env = make_environment(sc, design, seed=5)
+    step = env.reset()
+    while not step.last():
+        q = env.physics.data.qpos
+        yaw = math.atan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2))
+        step = env.step([controller.steer(float(q[0]), float(q[1]), yaw)])
+    assert env.task.metrics().as_dict() == reference.metrics.as_dict()  # type: ignore[union-attr]
+    assert np.array_equal(env.physics.data.qpos, reference.recording.qpos[-1])  # type: ignore[union-attr]

@@ -12,8 +12,9 @@ import pytest
 
 from roachevo.design.genome import design_from_tip
 from roachevo.design.record import Design
-from roachevo.sim.episode import Scenario, run_episode
+from roachevo.sim.episode import Recording, Scenario, measured_point, run_episode, simulate
 from roachevo.sim.evaluate import evaluate
+from roachevo.sim.metrics import MetricAccumulator, objective
 from roachevo.spec.loader import load_spec
 
 from .conftest import ROOT
@@ -147,19 +148,45 @@ def test_identical_in_two_fresh_processes() -> None:
     assert here.metrics.as_dict() == outs[0]
 
 
-@pytest.mark.parametrize("name", ["flat-straight", "hilly-curved"])
-def test_dm_control_environment_gives_the_same_metrics_bitwise(name: str) -> None:
+def rewards_from_recording(sc: Scenario, design: Design, rec: Recording) -> list[float]:
+    """The per-step rewards (minus the objective's increments) of the evaluator's recording,
+    through a MetricAccumulator fed one control step (n substeps) at a time."""
+    walker = sc.build(design)
+    point, n = measured_point(sc, rec), walker.substeps
+    height = point[:, 2] - walker.terrain.height_many(point[:, 0], point[:, 1])
+    acc, hint, last, rewards = MetricAccumulator(walker.total_mass), 0.0, 0.0, []
+    for t, (x, y, _) in enumerate(point.tolist()):
+        proj = sc.path.project(x, y, hint)
+        hint = proj.s
+        if t == 0:
+            acc.reset(proj.s, proj.lateral, height[0], point[0], rec.hip_angle[0])
+            continue
+        block = slice(n * (t - 1), n * t)
+        angles = rec.hip_angle[block.start + 1 : block.stop + 1]
+        acc.step(proj.s, proj.lateral, height[t], point[t], angles, rec.hip_torque[block])
+        current = objective(acc.scalars(), sc.objective_terms)
+        rewards.append(last - current)
+        last = current
+    return rewards
+
+
+@pytest.mark.parametrize(
+    ("name", "position"),
+    [("flat-straight", "com"), ("hilly-curved", "com"), ("hilly-curved", "torso")],
+)
+def test_dm_control_environment_gives_the_same_metrics_bitwise(name: str, position: str) -> None:
     from roachevo.sim.scenario import controller_from_spec
     from roachevo.sim.task import make_environment
 
-    sc = scenario(name)
+    sc = scenario(name, f"metrics={{position: {position}}}")
+    assert sc.position == position
     design = Design("cylinder", 0.01, 0.012, 0.004, 0.1, 1)
     reference = run_episode(sc, design, 5, keep_recording=True)
     env = make_environment(sc, design, seed=5, draw_path=True)
     controller = controller_from_spec(sc.controller, sc.path)
     controller.reset(5)
     step = env.reset()
-    total_reward, steps = 0.0, 0
+    rewards: list[float] = []
     assert set(step.observation) == {
         "position",
         "orientation",
@@ -173,9 +200,38 @@ def test_dm_control_environment_gives_the_same_metrics_bitwise(name: str) -> Non
         q = env.physics.data.qpos
         yaw = math.atan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2))
         step = env.step([controller.steer(float(q[0]), float(q[1]), yaw)])
-        total_reward += step.reward
-        steps += 1
-    assert steps == sc.steps
-    assert env.task.metrics().as_dict() == reference.metrics.as_dict()
+        rewards.append(step.reward)
+    assert len(rewards) == sc.steps
+    metrics = env.task.metrics()
+    assert metrics.as_dict() == reference.metrics.as_dict()
+    assert np.array_equal(metrics.trajectory, reference.metrics.trajectory)
     assert np.array_equal(env.physics.data.qpos, reference.recording.qpos[-1])
-    assert total_reward == pytest.approx(-reference.objective, rel=1e-9)
+    assert rewards == rewards_from_recording(sc, design, reference.recording)  # bitwise
+    assert sum(rewards) == pytest.approx(-reference.objective, rel=1e-9)
+
+
+def test_recording_holds_every_physics_substep() -> None:
+    sc = scenario("flat-straight", "episode.steps=20")
+    walker = sc.build(standard(sc))
+    rec = simulate(sc, walker, 0)
+    n = walker.substeps
+    assert n == 3 and rec.steps_done == 20
+    assert rec.qpos.shape == (21, walker.model.nq) and rec.com.shape == (21, 3)
+    assert rec.hip_angle.shape == (20 * n + 1, 6) and rec.hip_torque.shape == (20 * n, 6)
+    np.testing.assert_array_equal(rec.hip_angle[::n], rec.qpos[:, list(walker.hip_qpos_adr)])
+    # The substeps inside a control step are really recorded: the hips turn in each of them.
+    turn = np.abs(np.diff(rec.hip_angle, axis=0)).sum(axis=1)
+    assert (turn.reshape(20, n) > 0).all()
+
+
+def test_the_task_needs_substep_physics() -> None:
+    from dm_control import mujoco as dm_mujoco
+    from dm_control.mujoco import wrapper
+
+    from roachevo.sim.task import FollowPath
+
+    sc = scenario("flat-straight")
+    walker = sc.build(standard(sc))
+    plain = dm_mujoco.Physics.from_model(wrapper.MjModel(walker.model))
+    with pytest.raises(TypeError, match="SubstepPhysics"):
+        FollowPath(sc, walker, 0).initialize_episode(plain)

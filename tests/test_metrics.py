@@ -49,12 +49,18 @@ def episode(
 
 
 def accumulate(ep: Episode, mass: float = MASS, d_min: float = DEFAULT_D_MIN) -> EpisodeMetrics:
-    """Feed an episode to a MetricAccumulator step by step (numpy rows, as dm-control would)."""
+    """Feed an episode to a MetricAccumulator step by step (numpy rows, as dm-control would):
+    with one substep per control step a flat row of 6, with n substeps an (n, 6) block."""
     s, y, z, com, theta, torque = ep
     acc = MetricAccumulator(mass, d_min)
     acc.reset(s[0], y[0], z[0], com[0], theta[0])
+    n = (theta.shape[0] - 1) // (s.shape[0] - 1)
     for t in range(1, s.shape[0]):
-        acc.step(s[t], y[t], z[t], com[t], theta[t], torque[t - 1])
+        if n == 1:
+            acc.step(s[t], y[t], z[t], com[t], theta[t], torque[t - 1])
+        else:
+            rows = slice(n * (t - 1), n * t)
+            acc.step(s[t], y[t], z[t], com[t], theta[rows.start + 1 : rows.stop + 1], torque[rows])
     return acc.result()
 
 
@@ -128,6 +134,36 @@ def test_unwrapped_angles_count_full_rotations() -> None:
     assert m.energy == pytest.approx(4 * math.pi, rel=1e-12)
 
 
+def test_energy_is_summed_per_physics_substep() -> None:
+    """Eq. 3.2 per substep: |F_k| |dtheta_k| summed over the substeps, not the last substep's
+    torque times the whole control step's turn (metrics version 1: 3 * 1.5 = 4.5 J here)."""
+    theta = np.zeros((2 * 3 + 1, N_HIPS))  # T = 2 control steps of n = 3 substeps
+    torque = np.zeros((6, N_HIPS))
+    theta[:, 1] = [0.0, 0.5, 1.0, 1.5, 1.5, 1.5, 2.0]
+    torque[:, 1] = [1.0, -2.0, 3.0, 7.0, 7.0, 0.5]  # 0.5 + 1 + 1.5 | 0 + 0 + 0.25 = 3.25 J
+    m = both(episode(s=[0.0, 0.25, 0.5], hip_angles=theta, hip_torques=torque))
+    assert m.energy == 3.25
+    assert m.cost_of_transport == pytest.approx(3.25 / (MASS * GRAVITY * 0.5), rel=1e-15)
+    acc = MetricAccumulator(MASS)
+    acc.reset(0.0, 0.0, 0.05, [0.0, 0.0, 0.05], theta[0])
+    first = acc.step(0.25, 0.0, 0.05, [0.25, 0.0, 0.05], theta[1:4], torque[0:3])
+    second = acc.step(0.5, 0.0, 0.05, [0.5, 0.0, 0.05], theta[4:7].tolist(), torque[3:6].tolist())
+    assert (first.energy, second.energy) == (3.0, 0.25)
+    assert acc.result() == m
+
+
+def test_one_substep_block_equals_a_flat_row() -> None:
+    s, y, z, com, theta, torque = churning_legs([0.0, 0.1, 0.3], wobble=0.01)
+    blocks, flat = MetricAccumulator(MASS), MetricAccumulator(MASS)
+    for acc in (blocks, flat):
+        acc.reset(s[0], y[0], z[0], com[0], theta[0])
+    for t in (1, 2):
+        assert blocks.step(s[t], y[t], z[t], com[t], theta[t : t + 1], torque[t - 1 : t]) == (
+            flat.step(s[t], y[t], z[t], com[t], theta[t], torque[t - 1])
+        )
+    assert blocks.result() == flat.result() == compute_metrics(s, y, z, com, theta, torque, MASS)
+
+
 # --- d_min: standing still, going backwards --------------------------------------------
 
 
@@ -182,23 +218,27 @@ def random_episodes(draw: st.DrawFn) -> Episode:
     def arr(*shape: int) -> Arr:
         return draw(arrays(np.float64, shape, elements=finite))
 
+    sub = draw(st.sampled_from([1, 1, 2, 3, 5]))  # physics substeps per control step
     if draw(st.booleans()):  # hypothesis' own values: edge cases (0, -0.0, +-1e3, repeats)
-        return arr(n), arr(n), arr(n), arr(n, 3), arr(n, N_HIPS), arr(n - 1, N_HIPS)
+        k = (n - 1) * sub
+        return arr(n), arr(n), arr(n), arr(n, 3), arr(k + 1, N_HIPS), arr(k, N_HIPS)
     # Generic floats from a seeded generator, where the rounding of a different summation
     # order would show; lengths up to a whole 800-step episode.
     n = draw(st.integers(2, 801))
+    k = (n - 1) * sub
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     s = np.cumsum(rng.normal(1e-3, 1e-3, n))
     y, z = rng.normal(0.0, 0.02, n), 0.05 + rng.normal(0.0, 0.005, n)
-    theta = np.cumsum(rng.normal(0.05, 0.1, (n, N_HIPS)), axis=0)
-    return s, y, z, rng.normal(size=(n, 3)), theta, rng.normal(0.0, 0.3, (n - 1, N_HIPS))
+    theta = np.cumsum(rng.normal(0.05, 0.1, (k + 1, N_HIPS)), axis=0)
+    return s, y, z, rng.normal(size=(n, 3)), theta, rng.normal(0.0, 0.3, (k, N_HIPS))
 
 
 @settings(max_examples=150, deadline=None)
 @given(ep=random_episodes(), mass=st.floats(0.1, 10.0), d_min=st.floats(1e-3, 1.0))
 def test_accumulator_bitwise_equals_compute_metrics(ep: Episode, mass: float, d_min: float) -> None:
-    # Tolerance: none. Both sum the 6 joints of a step left to right and the steps in time
-    # order (np.cumsum vs +=), so even the floating-point rounding is the same.
+    # Tolerance: none. Both sum the 6 joints of a substep left to right, the substeps of a
+    # step in time order and the steps in time order (np.cumsum vs +=), so even the
+    # floating-point rounding is the same.
     vec = compute_metrics(*ep, total_mass=mass, d_min=d_min)
     acc = accumulate(ep, mass, d_min)
     assert acc == vec
@@ -210,17 +250,22 @@ def test_accumulator_bitwise_equals_compute_metrics(ep: Episode, mass: float, d_
 @given(ep=random_episodes())
 def test_step_increments_and_plain_float_inputs(ep: Episode) -> None:
     s, y, z, com, theta, torque = ep
+    n = (theta.shape[0] - 1) // (s.shape[0] - 1)  # substeps per control step
     acc = MetricAccumulator(MASS)
     acc.reset(float(s[0]), float(y[0]), float(z[0]), com[0].tolist(), theta[0].tolist())
     incs = []
     for t in range(1, s.shape[0]):
-        row = (s[t].item(), y[t].item(), z[t].item(), com[t].tolist(), theta[t].tolist())
-        inc = acc.step(*row, torque[t - 1].tolist())
+        angles, torques = theta[n * (t - 1) + 1 : n * t + 1], torque[n * (t - 1) : n * t]
+        if n == 1:
+            angles, torques = angles[0], torques[0]
+        row = (s[t].item(), y[t].item(), z[t].item(), com[t].tolist(), angles.tolist())
+        inc = acc.step(*row, torques.tolist())
         assert isinstance(inc, StepIncrement)
         incs.append(inc)
     assert acc.n_steps == s.shape[0] - 1
     dev = np.abs(np.diff(y)) + np.abs(np.diff(z))
-    energy = np.sum(np.abs(torque) * np.abs(np.diff(theta, axis=0)), axis=1)
+    work = np.sum(np.abs(torque) * np.abs(np.diff(theta, axis=0)), axis=1)
+    energy = work.reshape(s.shape[0] - 1, n).sum(axis=1)
     np.testing.assert_allclose([i.deviation for i in incs], dev, rtol=1e-12, atol=0)
     np.testing.assert_allclose([i.energy for i in incs], energy, rtol=1e-12, atol=1e-9)
     assert acc.result() == compute_metrics(*ep, total_mass=MASS)
@@ -295,6 +340,19 @@ def test_non_finite_input_names_the_quantity(which: int, bad: float) -> None:
         assert isinstance(info.value, ValueError)
 
 
+@pytest.mark.parametrize(("which", "row"), [(4, 2), (5, 1)])
+def test_non_finite_value_inside_a_control_step_names_the_quantity(which: int, row: int) -> None:
+    """A NaN in a middle physics substep (not the state after the step) is found too."""
+    theta = np.outer(np.arange(7) * 0.5, np.ones(N_HIPS))  # T = 2 control steps of 3 substeps
+    parts = list(episode([0.0, 0.1, 0.2], hip_angles=theta, hip_torques=np.ones((6, N_HIPS))))
+    parts[which][row, 3] = math.nan
+    ep: Episode = tuple(parts)  # type: ignore[assignment]
+    for compute in (lambda: compute_metrics(*ep, total_mass=MASS), lambda: accumulate(ep)):
+        with pytest.raises(NonFiniteMetricError) as info:
+            compute()
+        assert info.value.quantity == INPUTS[which]
+
+
 @pytest.mark.parametrize("which", range(len(INPUTS) - 1))  # reset() takes no torques
 def test_non_finite_initial_state(which: int) -> None:
     state: list[object] = [0.0, 0.0, 0.05, [0.0, 0.0, 0.05], [0.0] * N_HIPS]
@@ -335,7 +393,10 @@ def test_non_finite_mass(mass: float) -> None:
         (1, (4,), r"lateral must have shape \(5,\)"),
         (2, (6,), r"height must have shape \(5,\)"),
         (3, (5, 2), r"com must have shape \(5, 3\)"),
-        (4, (5, 4), r"hip_angles must have shape \(5, 6\)"),
+        (4, (5, 4), r"hip_angles must have shape \(n T \+ 1, 6\) for T = 4 .* got \(5, 4\)"),
+        (4, (4, 6), r"hip_angles must have shape \(n T \+ 1, 6\) .* e\.g\. \(5, 6\)"),
+        (4, (11, 6), r"hip_angles must have shape \(n T \+ 1, 6\)"),  # 10 rows: not 4 n
+        (4, (13, 6), r"hip_torques must have shape \(12, 6\)"),  # 3 substeps: 12 torques
         (5, (5, 6), r"hip_torques must have shape \(4, 6\)"),
     ],
 )
@@ -368,6 +429,11 @@ def test_accumulator_misuse() -> None:
         acc.result()
     with pytest.raises(ValueError, match="6 hip_angles"):
         acc.step(0.0, 0.0, 0.0, [0.0] * 3, [0.0] * 5, [0.0] * N_HIPS)
+    with pytest.raises(ValueError, match="one per physics substep"):  # 2 angle rows, 3 torque
+        acc.step(0.0, 0.0, 0.0, [0.0] * 3, np.zeros((2, N_HIPS)), np.zeros((3, N_HIPS)))
+    with pytest.raises(ValueError, match="one per physics substep"):
+        acc.step(0.0, 0.0, 0.0, [0.0] * 3, [], [])
+    assert acc.n_steps == 0  # a rejected step changes nothing
     with pytest.raises(ValueError, match="3 com"):
         acc.step(0.0, 0.0, 0.0, np.zeros(4), np.zeros(N_HIPS), np.zeros(N_HIPS))
 

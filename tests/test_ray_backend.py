@@ -18,6 +18,10 @@ from pathlib import Path
 
 import pytest
 
+# Drivers must agree with the test cluster (started with authentication disabled): Ray 2.61
+# reads RAY_AUTH_MODE once per process, at its first connection, and a driver without it tries
+# token authentication as soon as ~/.ray/auth_token exists (the first local ray.init makes it).
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
 ray = pytest.importorskip("ray")
 
 from typer.testing import CliRunner  # noqa: E402

@@ -30,6 +30,34 @@ TINY = [
 ]
 
 
+VARYING = [
+    "--set",
+    "evolution.generations=1",
+    "--set",
+    "optimiser.population=2",
+    "--set",
+    "optimiser.iterations=1",
+    "--set",
+    "episode.steps=200",
+    "--set",
+    "validation.episodes=4",
+    "--set",
+    "validation.top_k=2",
+    "--set",
+    "conditions={start: {position_noise: {min: 0.004, max: 0.006}}}",
+]
+
+
+@pytest.fixture(scope="module")
+def validated(tmp_path_factory) -> Path:
+    """A tiny run whose start position varies, validated on 4 held-out episodes."""
+    runs = tmp_path_factory.mktemp("validated")
+    args = ["run", QUICK, "--runs-dir", str(runs), "--name", "v", *VARYING]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return runs / "v"
+
+
 @pytest.fixture(scope="module")
 def study(tmp_path_factory) -> Path:
     runs = tmp_path_factory.mktemp("study")
@@ -91,6 +119,8 @@ def test_report_writes_every_figure_and_markdown(study: Path, tmp_path: Path) ->
     for name in names:
         assert f"]({name}.png)" in text
     assert "| Spring constant | N m/rad |" in text and "Pearson r" in text
+    assert "| initial (search objective) | search best (search objective) |" in text
+    assert "Search objective per generation" in text
     bad = runner.invoke(app, ["report", str(run_dir), "--format", "bmp"])
     assert bad.exit_code == 2 and "unknown figure format" in bad.stderr
     assert runner.invoke(app, ["report", str(tmp_path)]).exit_code == 2
@@ -137,3 +167,61 @@ def test_transfer_evaluation_beside_the_standard_leg(study: Path) -> None:
     assert data["seeds"] == data["standard"]["seeds"]
     human = runner.invoke(app, ["evaluate", curved, "--design", str(run_dir), "--compare-standard"])
     assert "standard" in human.stderr and "objective" in human.stderr
+
+
+@pytest.mark.slow
+def test_report_of_a_validated_run_has_its_validation(validated: Path, tmp_path: Path) -> None:
+    out = tmp_path / "rep"
+    result = runner.invoke(app, ["report", str(validated), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "(validated objective from validation.json)" in result.stderr
+    png = out / "validation.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    text = (out / "report.md").read_text()
+    validation = RunDir.open(validated).load_validation()
+    assert validation is not None and validation["episodes"] == 4
+    assert "## Validation" in text and "](validation.png)" in text
+    header = (
+        "| design | search objective | validated objective [95 % CI] | failed episodes | "
+        "difference to the standard [95 % CI] | p (paired t-test) | verdict |"
+    )
+    assert header in text
+    *searched, standard = validation["designs"]
+    for i, entry in enumerate(searched):  # one row per design, as `roachevo verify` prints it
+        label = f"#{i + 1} g{entry['generation']}" + (" *" if i == validation["best"] else "")
+        vs = entry["vs_standard"]
+        row = (
+            f"| {label} | {entry['search_objective']:.4g} | {entry['objective']:.4g} "
+            f"[{entry['ci'][0]:.4g}, {entry['ci'][1]:.4g}] | {entry['failures']}/4 | "
+            f"{vs['difference']:+.4g} [{vs['ci'][0]:.4g}, {vs['ci'][1]:.4g}] | {vs['p']:.2g} | "
+            f"{vs['verdict']} |"
+        )
+        assert row in text
+    assert f"| standard | - | {standard['objective']:.4g} [" in text and "| reference |" in text
+    assert (
+        "validated best (validated objective)" in text and "standard (validated objective)" in text
+    )
+    assert "- versions: metrics 2, seed scheme 2; final objective: validated objective" in text
+
+
+@pytest.mark.slow
+def test_validation_figure_records_match_validation_json(validated: Path) -> None:
+    validation = RunDir.open(validated).load_validation()
+    assert validation is not None
+    records = figures.validation_records(validation)
+    star = validation["best"]
+    labels = [f"#{i + 1} g0" + (" *" if i == star else "") for i in range(2)]
+    assert records.labels == [*labels, "standard"] and records.n == 4
+    designs = validation["designs"]
+    assert list(records.mean) == [d["objective"] for d in designs]
+    assert list(records.low) == [d["ci"][0] for d in designs]
+    assert list(records.high) == [d["ci"][1] for d in designs]
+    for values, design in zip(records.episodes, designs, strict=True):
+        assert list(values) == design["episode_objectives"]
+        assert np.mean(values) == pytest.approx(design["objective"], rel=1e-12)
+    with RunDir.open(validated).database(readonly=True) as db:
+        curve = figures.curve_records(db.generations(), validation)
+    assert curve.validated is not None
+    (mean, low, high), standard = curve.validated
+    assert (mean, low, high) == (designs[0]["objective"], *designs[0]["ci"])
+    assert standard[0] == designs[-1]["objective"]

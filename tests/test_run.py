@@ -69,7 +69,9 @@ def test_run_end_to_end_and_show(reference: Path) -> None:
         assert len(db.evaluations(role="initial")) == 1
         assert [g.generation for g in db.generations()] == [0, 1, 2, 3]
     human = run_cli("show", str(reference))
-    assert "final (best)" in human.stderr and "N m/rad" in human.stderr
+    assert "validated best" in human.stderr and "search best" in human.stderr
+    assert "N m/rad" in human.stderr and "Held-out validation" in human.stderr
+    assert "not tested (nothing varies between episodes)" in human.stderr
 
 
 def test_same_spec_and_seed_give_identical_databases(reference: Path, tmp_path: Path) -> None:

@@ -28,6 +28,7 @@ from roachevo.sim.walker import (
     initial_state,
     open_loop_controls,
     reset_data,
+    robot_com,
 )
 
 ROBOT = RobotParams()
@@ -38,7 +39,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(walker: WalkerModel, steps: int = STEPS, u: float = 0.0, seed: int = 0) -> dict:
-    """Open-loop episode; per-step torso pose, worst tilt, hip energy, first failure."""
+    """Open-loop episode; per-step torso pose, worst tilt, hip energy (Eq. 3.2's numerator,
+    per physics substep), first failure."""
     m, d = walker.model, mujoco.MjData(walker.model)
     reset_data(walker, d, initial_state(walker, seed))
     gait, hips = walker.gait(), list(walker.hip_qpos_adr)
@@ -46,10 +48,11 @@ def run(walker: WalkerModel, steps: int = STEPS, u: float = 0.0, seed: int = 0) 
     poses = np.empty((steps, 7))
     for i in range(steps):
         d.ctrl[:] = gait.step(u)
-        mujoco.mj_step(m, d, walker.substeps)
-        q = d.qpos[hips].copy()
-        energy += float(np.sum(np.abs(d.actuator_force) * np.abs(q - prev)))
-        prev = q
+        for _ in range(walker.substeps):
+            mujoco.mj_step(m, d)
+            q = d.qpos[hips].copy()
+            energy += float(np.sum(np.abs(d.actuator_force) * np.abs(q - prev)))
+            prev = q
         poses[i] = d.qpos[:7]
         cos_tilt = min(cos_tilt, float(d.xmat[walker.torso_id][8]))
         failure = failure or check_state(m, d)
@@ -471,3 +474,27 @@ def test_reused_data_and_rollout_reproduce_the_step_loop() -> None:
     full = np.empty_like(state)
     mujoco.mj_getState(w.model, d, full, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     assert np.array_equal(rolled[0, -1], full)
+
+
+@pytest.mark.slow
+def test_robot_com_is_of_the_current_state_and_subtree_com_lags_one_step() -> None:
+    """mj_step computes subtree_com in its forward pass, then integrates qpos: right after a
+    step, subtree_com is the CoM of the state *before* it. robot_com gives the current one,
+    bitwise equal to what the next step's forward pass computes."""
+    w = build_model(ROBOT, Design(joints=1), FLAT)
+    m, d = w.model, mujoco.MjData(w.model)
+    reset_data(w, d, initial_state(w))
+    gait, scratch = w.gait(), mujoco.MjData(m)
+    for _ in range(40):
+        d.ctrl[:] = gait.step(0.0)
+        mujoco.mj_step(m, d)
+    lagging = d.subtree_com[w.torso_id].copy()
+    scratch.qpos[:] = d.qpos
+    current = robot_com(w, scratch)
+    assert np.abs(current - lagging).max() > 1e-6  # the trap: they differ
+    mujoco.mj_step(m, d)
+    assert np.array_equal(d.subtree_com[w.torso_id], current)  # the next step's, bitwise
+    mass = m.body_mass[m.body_rootid == w.torso_id]
+    by_hand = (mass[:, None] * scratch.xipos[m.body_rootid == w.torso_id]).sum(0) / mass.sum()
+    np.testing.assert_allclose(current, by_hand, rtol=0, atol=1e-14)
+    assert mass.sum() == pytest.approx(w.total_mass, rel=1e-15)

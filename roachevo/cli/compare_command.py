@@ -45,6 +45,8 @@ def compare(
     except (CompareError, StoreError) as exc:
         raise fail([str(exc)]) from None
     data = write_outputs(comparison, out)
+    if comparison.mixed_versions:
+        err.print(f"warning: {comparison.mixed_versions['message']}", markup=False)
     if json_:
         print_json(data)
     else:
@@ -89,13 +91,34 @@ def _status(summary: dict[str, Any]) -> str:
     return ", ".join(f"{n} {status}" for status, n in counts.items())
 
 
+def _validated_cell(summary: dict[str, Any]) -> str:
+    """The validated objective: ``mean +- 95 % CI half-width`` of a single run, else the
+    median [IQR] over the group's validated runs."""
+    spread = summary["validated_objective"]
+    if spread is None:
+        return "-"
+    ci = (summary["runs"][0].get("validation") or {}).get("ci") if summary["seeds"] == 1 else None
+    if ci:
+        return f"{spread['median']:.4g} ± {(ci[1] - ci[0]) / 2:.2g}"
+    return _cell(spread, summary["validated_runs"])
+
+
+def _versions(summary: dict[str, Any]) -> str:
+    versions = summary["versions"]
+    return f"{'/'.join(map(str, versions['metrics_version']))}, " + "/".join(
+        map(str, versions["seed_scheme"])
+    )
+
+
 def results_table(summaries: list[dict[str, Any]]) -> Table:
-    """Groups as columns: final objective, metrics of the best design, budget (median [IQR])."""
+    """Groups as columns: final objective (labelled validated or search), both objectives,
+    metrics of the best design, budget (median [IQR])."""
     from rich.table import Table
 
     from roachevo.report.tables import METRIC_ROWS
 
-    table = Table(title="Final results (groups: median [Q1, Q3] over seeds)", header_style="bold")
+    title = "Final results (groups: median [Q1, Q3] over seeds; a run: validated ± 95 % CI)"
+    table = Table(title=title, header_style="bold")
     table.add_column("")
     table.add_column("unit")
     for s in summaries:
@@ -107,12 +130,16 @@ def results_table(summaries: list[dict[str, Any]]) -> Table:
     row("Runs (seeds)", "", lambda s: str(s["seeds"]))
     row("Optimiser", "", lambda s: ", ".join(s["optimisers"]))
     row("Status", "", _status)
+    row("Versions (metrics, seeds)", "", _versions)
     row("Generations", "", lambda s: _cell(s["generations"], s["seeds"]))
-    row("Final objective (best so far)", "-", lambda s: _cell(s["final_objective"], s["seeds"]))
+    row("Final objective is", "", lambda s: s["objective"])
+    row("Final objective", "-", lambda s: _cell(s["final_objective"], s["seeds"]))
+    row("Search objective (best)", "-", lambda s: _cell(s["search_objective"], s["seeds"]))
+    row("Validated objective", "-", _validated_cell)
     for key, name, unit in METRIC_ROWS[1:]:
         row(name, unit, lambda s, k=key: _cell(s["metrics"].get(k), s["seeds"]))
-    row("Standard leg objective", "-", lambda s: _cell(s["standard_objective"], s["seeds"]))
-    row("Evaluations", "", lambda s: _cell(s["evaluations"], s["seeds"], 6))
+    row("Standard leg (as final)", "-", lambda s: _cell(s["standard_objective"], s["seeds"]))
+    row("Evaluations (search)", "", lambda s: _cell(s["evaluations"], s["seeds"], 6))
     row("Wall time", "s", lambda s: _cell(s["wall_time"], s["seeds"], 3))
     return table
 
@@ -164,7 +191,8 @@ def print_comparison(data: dict[str, Any]) -> None:
     summaries = data["groups"]
     err.print(results_table(summaries))
     designs = {_best_label(s): (s["best"] or {}).get("design") for s in summaries}
-    err.print(design_table(designs, "Best design (of the best seed in a group)"))
+    title = "Best design (of the best seed in a group, by its final objective)"
+    err.print(design_table(designs, title))
     several = [s for s in summaries if s["seeds"] > 1]
     if several:
         err.print(ranges_table(several))

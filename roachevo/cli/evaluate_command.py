@@ -49,7 +49,13 @@ def evaluate(
     set_: SetOption = None,
     json_: JsonOption = False,
 ) -> None:
-    """Simulate one design on a spec's scenario; print its metrics, objective and margins."""
+    """Simulate one design on a spec's scenario; print its metrics, objective and margins.
+
+    With several episodes under varying conditions it also prints the objective as mean +- the
+    half-width of its 95 % Student-t interval and each metric's spread; with
+    --compare-standard the standard leg meets the same seeds, and the paired difference (95 %
+    CI, paired t-test p, verdict better / worse / within noise) is printed.
+    """
     try:
         spec = load_spec(spec_path, overrides=set_ or []).spec
         chosen = _design(spec, design)
@@ -63,24 +69,148 @@ def evaluate(
     seeds = [derive_seed(spec.seed, STANDALONE, i) for i in range(n)]
     scenario = Scenario.from_spec(spec)
     result = evaluate_design(scenario, chosen, seeds, keep_recordings=plot is not None)
-    columns = {design if len(design) < 24 else "design": result.as_dict()}
+    reference = None
     if compare_standard:
         from roachevo.design.io import design_from_source
 
         reference = evaluate_design(scenario, design_from_source(spec, "standard"), seeds)
-        columns["standard"] = reference.as_dict()
     if plot is not None:
         _plot(scenario, result, plot, f"{spec.name}: {design} design")
-    if json_:
-        data = result.as_dict()
-        if compare_standard:
-            data["standard"] = columns["standard"]
-        print_json(data)
-    else:
-        err.print(_table(columns, f"{spec.name}: {n} episode(s) each, same seeds"))
+    label = design if len(design) < 24 and not (reference and design == "standard") else "design"
+    _report(spec, label, result, reference, json_)
     if result.failure:
         err.print(f"evaluation failed: {result.failure}", markup=False)
         raise typer.Exit(1)
+
+
+def _report(spec: Any, label: str, result: Any, reference: Any | None, json_: bool) -> None:
+    """Print the evaluation (and the standard leg's): JSON on stdout, or the tables and the
+    episode statistics on stderr."""
+    report = episode_report(spec, result, reference)
+    if report["identical"]:
+        err.print(
+            f"warning: nothing varies between episodes, so all {report['episodes']} episodes "
+            "are identical (add a conditions: section to vary them, or use --episodes 1)",
+            markup=False,
+        )
+    mine, *standard = report["designs"]
+    if json_:
+        data = {**result.as_dict(), **mine}
+        if reference is not None:
+            data["standard"] = {**reference.as_dict(), **standard[0]}
+            data["vs_standard"] = report["vs_standard"]
+        print_json(data)
+        return
+    columns = {label: result.as_dict()}
+    if reference is not None:
+        columns["standard"] = reference.as_dict()
+    err.print(_table(columns, f"{spec.name}: {report['episodes']} episode(s) each, same seeds"))
+    if report["varies"]:
+        print_episode_report(spec, report, list(columns))
+
+
+def _penalty(spec: Any, result: Any) -> float:
+    """What ``constraints.infeasible: penalty`` adds to the design's objective."""
+    if spec.constraints.infeasible != "penalty":
+        return 0.0
+    return float(spec.constraints.penalty * result.feasibility.violation)
+
+
+def _objectives(spec: Any, result: Any) -> list[float]:
+    """Each episode's objective as the design is scored (penalty included); inf: failed."""
+    offset = _penalty(spec, result)
+    return [e.objective + offset for e in result.episodes]
+
+
+def _design_statistics(spec: Any, result: Any) -> dict[str, Any]:
+    """95 % t-interval of the episodes' mean objective and the spread of every quantity."""
+    from roachevo.evolve.validation import t_interval
+    from roachevo.report.stats import episode_spread
+    from roachevo.sim.metrics import METRIC_UNITS
+
+    finite = [v for v in _objectives(spec, result) if math.isfinite(v)]
+    ok = [e for e in result.episodes if e.failure is None and e.metrics is not None]
+    ci = t_interval(finite)
+    spread = {"objective": episode_spread(finite)}
+    for name in METRIC_UNITS:
+        spread[name] = episode_spread([getattr(e.metrics, name) for e in ok])
+    failed = len(result.episodes) - len(finite)
+    return {"ci": list(ci) if ci else None, "spread": spread, "failed_episodes": failed}
+
+
+def episode_report(spec: Any, result: Any, reference: Any | None = None) -> dict[str, Any]:
+    """Whether the episodes differ, the statistics of the design (and of the standard leg, the
+    ``reference``) and the paired difference of the design to the standard leg."""
+    from roachevo.evolve.validation import paired_difference
+
+    n = len(result.seeds)
+    mine = _objectives(spec, result)
+    varies = bool(spec.episodes_vary or len(set(mine)) > 1)
+    designs = [_design_statistics(spec, r) for r in (result, reference) if r is not None]
+    vs_standard = None
+    if reference is not None and mine and reference.episodes:
+        vs_standard = paired_difference(mine, _objectives(spec, reference))
+    return {
+        "episodes": n,
+        "varies": varies,
+        "identical": n > 1 and bool(mine) and not varies,
+        "designs": designs,
+        "vs_standard": vs_standard,
+    }
+
+
+def _objective_line(label: str, stats: dict[str, Any], aggregate: str) -> str:
+    spread, ci = stats["spread"]["objective"], stats["ci"]
+    if spread["mean"] is None:
+        return f"{label}: no successful episode, so no objective to summarise"
+    mean = f"{spread['mean']:.4g}"
+    if ci is not None:
+        mean += f" ± {(ci[1] - ci[0]) / 2:.2g} (mean ± 95 % CI half-width, Student t, "
+        mean += f"{spread['n']} episodes; CI {ci[0]:.4g} to {ci[1]:.4g})"
+    head = f"{label}: objective {mean}"
+    if aggregate != "mean":
+        head = f"{label}: scored by the {aggregate} of its episodes; episode mean {mean}"
+    failed = stats["failed_episodes"]
+    return head + (f"; {failed} failed episode(s) left out" if failed else "")
+
+
+def _paired_line(label: str, vs: dict[str, Any]) -> str:
+    if vs["verdict"] == "not tested":
+        return f"{label} - standard: not tested ({vs['pairs']} paired episode(s); 2 are needed)"
+    words = {
+        "better": "better than the standard leg",
+        "worse": "worse than the standard leg",
+        "within noise": "within noise of the standard leg",
+    }[vs["verdict"]]
+    low, high = vs["ci"]
+    return (
+        f"{label} - standard: {vs['difference']:+.4g} (95 % CI {low:+.4g} to {high:+.4g}), "
+        f"paired t-test p = {vs['p']:.2g} over {vs['pairs']} paired episodes: {words}"
+    )
+
+
+def _spread_table(label: str, stats: dict[str, Any], episodes: int) -> Table:
+    """Mean, sample std, min and max over the episodes of the objective and every metric."""
+    from roachevo.sim.metrics import METRIC_UNITS
+
+    table = Table(title=f"{label}: spread over {episodes} episodes", header_style="bold")
+    for name in ("quantity", "unit", "mean", "std", "min", "max"):
+        table.add_column(name, justify="left" if name in ("quantity", "unit") else "right")
+    for name, unit in {"objective": "-", **METRIC_UNITS}.items():
+        s = stats["spread"][name]
+        cells = [_num(s[k], 4) if s[k] is not None else "-" for k in ("mean", "std", "min", "max")]
+        table.add_row(name, unit, *cells)
+    return table
+
+
+def print_episode_report(spec: Any, report: dict[str, Any], labels: list[str]) -> None:
+    """The objective lines, the spread table and the paired difference, on stderr."""
+    for label, stats in zip(labels, report["designs"], strict=True):
+        err.print(_spread_table(label, stats, report["episodes"]))
+    for label, stats in zip(labels, report["designs"], strict=True):
+        err.print(_objective_line(label, stats, spec.evaluation.aggregate), markup=False)
+    if report["vs_standard"] is not None:
+        err.print(_paired_line(labels[0], report["vs_standard"]), markup=False)
 
 
 def _design(spec: Any, source: str) -> Any:

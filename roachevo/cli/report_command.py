@@ -28,4 +28,10 @@ def report(
         path = build_report(run_dir, out, formats or ["png"])
     except (StoreError, ValueError) as exc:
         raise fail([str(exc)]) from None
-    err.print(f"wrote {path} and its figures", markup=False)
+    validated = (Path(run_dir) / "validation.json").is_file()
+    source = (
+        "validated objective from validation.json"
+        if validated
+        else f"search objective only; `roachevo verify {run_dir}` validates it"
+    )
+    err.print(f"wrote {path} and its figures ({source})", markup=False)

@@ -208,7 +208,7 @@ def run_validation(
     rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
     candidates = distinct_best(rows, k)
     if bus is not None:
-        shown = n if spec.conditions.vary else min(n, 1)
+        shown = n if spec.episodes_vary else min(n, 1)
         bus.emit(ValidationStarted(len(candidates) + 1, shown))
     result = validate(spec, backend, candidates, n)
     result.update(result_versions(None))

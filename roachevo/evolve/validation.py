@@ -71,7 +71,7 @@ def distinct_best(rows: Sequence[tuple[dict[str, Any], float, int]], k: int) -> 
 
 def validation_seeds(spec: Spec, episodes: int) -> list[int]:
     """The held-out episode seeds (one when no condition varies)."""
-    n = episodes if spec.conditions.vary else min(episodes, 1)
+    n = episodes if spec.episodes_vary else min(episodes, 1)
     return [derive_seed(spec.seed, VALIDATION, e) for e in range(n)]
 
 
@@ -172,7 +172,7 @@ def validate(
         "format_version": FORMAT_VERSION,
         "episodes": len(seeds),
         "requested_episodes": n,
-        "varies": spec.conditions.vary,
+        "varies": spec.episodes_vary,
         "seeds": seeds,
         "level": LEVEL,
         "designs": designs,

@@ -1,20 +1,34 @@
 """``roachevo compare``: runs and groups of runs (seeds of one method) side by side.
 
-Records only; tables are drawn by the command, figures by :mod:`roachevo.report.curves`.
-Each argument is a run directory, a directory of run directories or a glob; each becomes a
-:class:`Group`. Databases are opened read-only, so a run being written can be compared (its
-finished generations count). For every pair of groups (in argument order, ``a`` before ``b``)
-:func:`pair_comparison` reports ``median(a) - median(b)`` of the final objectives, a bootstrap
-confidence interval, a Mann-Whitney U test and Cliff's delta (see ``docs/compare.md``).
+Records only; tables are drawn by the command, figures by :mod:`roachevo.report.curves`,
+warnings by :mod:`roachevo.report.compare_notes`. Each argument is a run directory, a
+directory of run directories or a glob; each becomes a :class:`Group`. Databases are opened
+read-only, so a run being written can be compared (its finished generations count).
+
+A run's **final objective** is its *validated objective* when it has a ``validation.json``
+(the validated best design's mean over the held-out episodes, see
+:mod:`roachevo.evolve.validation`), else its *search objective* (the best so far after its
+last finished generation); ``objective_source`` says which, and every group and pair carries
+the label of what it compares (:func:`~roachevo.report.compare_notes.source_label`). For every
+pair of groups (in argument order, ``a`` before ``b``) :func:`pair_comparison` reports
+``median(a) - median(b)`` of the final objectives, a bootstrap confidence interval, a
+Mann-Whitney U test and Cliff's delta (see ``docs/compare.md``).
+
+``comparison.json`` formats (``FORMAT``):
+
+- ``roachevo-compare/1``: roachevo 0.1, search objectives only.
+- ``roachevo-compare/2``: final objectives are validated where a run has validation;
+  ``objective`` labels on groups and pairs, ``objective_source``, ``search_objective``,
+  ``validation`` and the versions on runs, ``search_objective`` / ``validated_objective``
+  spreads on groups, ``within_noise`` on pairs, ``mixed_versions`` at the top, ``validated``
+  on curves; the scenario gains the ``conditions`` and ``metrics`` sections.
 """
 
 from __future__ import annotations
 
 import glob
-import json
 import math
 import os
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
@@ -25,11 +39,19 @@ import yaml
 
 from roachevo.design.record import PRIMITIVES
 from roachevo.report import stats
+from roachevo.report.compare_notes import (
+    SCENARIO_SECTIONS,
+    VERSION_KEYS,
+    comparison_notes,
+    mixed_versions,
+    scenario_differences,
+    source_label,
+)
 from roachevo.report.curves import CurveRecord, RunCurve, curve_records
+from roachevo.report.summary import validated_best
 from roachevo.store import GenerationRow, RunDir, is_run_dir
 
-FORMAT = "roachevo-compare/1"
-SCENARIO_SECTIONS = ("terrain", "path", "episode", "controller", "objective")
+FORMAT = "roachevo-compare/2"  # schema version of comparison.json; the history is above
 PARAMETERS = (
     ("height", "Height", "m"),
     ("width", "Width", "m"),
@@ -37,7 +59,6 @@ PARAMETERS = (
     ("spring_constant", "Spring constant", "N m/rad"),
     ("joints", "Number of joints", ""),
 )
-_SEED_SUFFIX = re.compile(r"-s\d+$")
 _RUN_FILES = ("manifest.json", "spec.yaml", "run.sqlite")
 
 
@@ -63,9 +84,14 @@ class RunRecord:
     evaluations: int  # search evaluations of its finished generations
     failures: int
     wall_time: float  # seconds, sum over generations
-    final_objective: float  # best-so-far after the last generation; inf if none succeeded
-    standard_objective: float  # the standard leg's, in the last generation
-    best: dict[str, Any] | None  # design, metrics, generation, objective
+    final_objective: float  # validated or search objective (objective_source); inf: failed
+    objective_source: str  # "validated" (validation.json) or "search"
+    search_objective: float  # best-so-far after the last generation; inf if none succeeded
+    standard_objective: float  # the standard leg's, from the same source
+    best: dict[str, Any] | None  # design, metrics, generation, objective, source (, ci)
+    validation: dict[str, Any] | None  # episodes, ci, failures, vs_standard, standard (, ci)
+    metrics_version: int
+    seed_scheme: int
     curve: RunCurve
 
     def as_dict(self) -> dict[str, Any]:
@@ -86,6 +112,11 @@ class Group:
     def finals(self) -> list[float]:
         return [r.final_objective for r in self.runs]
 
+    @property
+    def objective(self) -> str:
+        """What its final objectives are: validated, search, or how it mixes them."""
+        return source_label([r.objective_source for r in self.runs])
+
 
 @dataclass(frozen=True)
 class Comparison:
@@ -97,6 +128,7 @@ class Comparison:
     scenario: dict[str, Any]
     notes: list[str]
     curves: list[CurveRecord]
+    mixed_versions: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         data = {
@@ -105,6 +137,7 @@ class Comparison:
             "groups": self.summaries,
             "pairs": self.pairs,
             "scenario": self.scenario,
+            "mixed_versions": self.mixed_versions,
             "notes": self.notes,
             "curves": [c.as_dict() for c in self.curves],
         }
@@ -164,17 +197,53 @@ def _best(rows: Sequence[GenerationRow]) -> dict[str, Any] | None:
         "metrics": top.metrics,
         "generation": top.generation,
         "objective": final,
+        "source": "search",
     }
 
 
-def _curve(rows: Sequence[GenerationRow]) -> RunCurve:
+def _curve(rows: Sequence[GenerationRow], validated: float | None) -> RunCurve:
     cumulative = [sum(r.evaluations for r in rows[: k + 1]) for k in range(len(rows))]
     return RunCurve(
         generation=tuple(r.generation for r in rows),
         evaluations=tuple(cumulative),
         best_so_far=tuple(r.best_so_far for r in rows),
         standard=tuple(r.standard_objective for r in rows),
+        validated=validated,
     )
+
+
+def _number(value: Any) -> float:
+    return float(value) if isinstance(value, int | float) else math.inf
+
+
+def _validation(data: dict[str, Any] | None) -> dict[str, Any] | None:
+    """What compare keeps of a run's validation.json: its best's held-out numbers and the
+    standard leg's, on the same episodes."""
+    if not data or not data.get("designs"):
+        return None
+    best = validated_best(data)
+    standard = data["designs"][-1]
+    failures = data["designs"][data["best"]]["failures"] if best is not None else None
+    return {
+        "episodes": data.get("episodes"),
+        "objective": best["objective"] if best is not None else None,
+        "ci": best["ci"] if best is not None else None,
+        "failures": failures,
+        "vs_standard": best["vs_standard"] if best is not None else None,
+        "standard_objective": standard.get("objective"),
+        "standard_ci": standard.get("ci"),
+        "best": best,
+    }
+
+
+def _finals(
+    rows: Sequence[GenerationRow], validation: dict[str, Any] | None
+) -> tuple[float, float, dict[str, Any] | None]:
+    """(final objective, standard leg's objective, best): validated ones where validated."""
+    if validation is None:
+        return rows[-1].best_so_far, rows[-1].standard_objective, _best(rows)
+    best = validation.pop("best")
+    return _number(validation["objective"]), _number(validation["standard_objective"]), best
 
 
 def load_run(path: Path) -> RunRecord:
@@ -187,7 +256,10 @@ def load_run(path: Path) -> RunRecord:
         rows = db.generations()
     if not rows:
         raise NoGenerations(f"{path}: no finished generation yet (status {status})")
+    validation = _validation(run.load_validation())
+    final, standard, best = _finals(rows, validation)
     optimiser, seed = spec.get("optimiser"), spec.get("seed")
+    versions = run.versions()
     return RunRecord(
         name=str(manifest.get("name") or path.name),
         path=str(path),
@@ -199,10 +271,15 @@ def load_run(path: Path) -> RunRecord:
         evaluations=sum(r.evaluations for r in rows),
         failures=sum(r.failures for r in rows),
         wall_time=sum(r.wall_time for r in rows),
-        final_objective=rows[-1].best_so_far,
-        standard_objective=rows[-1].standard_objective,
-        best=_best(rows),
-        curve=_curve(rows),
+        final_objective=final,
+        objective_source="search" if validation is None else "validated",
+        search_objective=rows[-1].best_so_far,
+        standard_objective=standard,
+        best=best,
+        validation=validation,
+        metrics_version=versions["metrics_version"],
+        seed_scheme=versions["seed_scheme"],
+        curve=_curve(rows, final if validation is not None and math.isfinite(final) else None),
     )
 
 
@@ -257,12 +334,18 @@ def group_summary(group: Group) -> dict[str, Any]:
     names = sorted({m for metrics in found for m in metrics})
     metrics = {m: stats.spread([float(f[m]) for f in found if m in f]) for m in names}
     best_run = min(runs, key=lambda r: r.final_objective)
+    validated = [r.final_objective for r in runs if r.objective_source == "validated"]
     return {
         "label": group.label,
         "source": group.source,
         "seeds": len(runs),
         "optimisers": sorted({r.optimiser or "?" for r in runs}),
+        "objective": group.objective,
+        "validated_runs": len(validated),
         "final_objective": stats.spread(group.finals()),
+        "search_objective": stats.spread([r.search_objective for r in runs]),
+        "validated_objective": stats.spread(validated) if validated else None,
+        "versions": {k: sorted({getattr(r, k) for r in runs}) for k in VERSION_KEYS},
         "metrics": metrics,
         "evaluations": stats.spread([r.evaluations for r in runs]),
         "wall_time": stats.spread([r.wall_time for r in runs]),
@@ -277,99 +360,13 @@ def group_summary(group: Group) -> dict[str, Any]:
 
 
 def pair_comparison(a: Group, b: Group) -> dict[str, Any]:
-    """Difference, bootstrap CI, Mann-Whitney U and Cliff's delta of a's vs b's finals."""
+    """Difference, bootstrap CI, Mann-Whitney U and Cliff's delta of a's vs b's finals, labelled
+    with what they are (validated objective, search objective, or the mix of both)."""
     return stats.compare_samples(
         stats.Sample(a.label, tuple(a.finals()), tuple(r.seed for r in a.runs)),
         stats.Sample(b.label, tuple(b.finals()), tuple(r.seed for r in b.runs)),
+        source_label([r.objective_source for g in (a, b) for r in g.runs]),
     )
-
-
-def _canonical(value: Any) -> str:
-    return json.dumps(value, sort_keys=True, default=str)
-
-
-def scenario_differences(groups: Sequence[Group]) -> dict[str, Any]:
-    """Which scenario sections of the stored specs differ, over all runs and within groups."""
-
-    def differing(runs: Sequence[RunRecord]) -> list[str]:
-        return [s for s in SCENARIO_SECTIONS if len({_canonical(r.scenario[s]) for r in runs}) > 1]
-
-    everything = [r for g in groups for r in g.runs]
-    within = {g.label: differing(g.runs) for g in groups}
-    return {
-        "same": not differing(everything),
-        "differs": differing(everything),
-        "within_groups": {label: s for label, s in within.items() if s},
-        "by_group": {g.label: g.runs[0].scenario for g in groups},
-    }
-
-
-def _group_notes(group: Group) -> list[str]:
-    notes: list[str] = []
-    label = group.label
-    kinds = sorted({r.optimiser or "?" for r in group.runs})
-    if len(kinds) > 1:
-        notes.append(f"{label}: mixes optimisers {', '.join(kinds)}; is it one method?")
-    lengths = sorted({r.generations for r in group.runs})
-    if len(lengths) > 1:
-        notes.append(
-            f"{label}: its runs have {lengths[0]} to {lengths[-1]} generations; "
-            f"its learning curve stops at {lengths[0]}"
-        )
-    notes.extend(f"{label}: skipped {s['reason']}" for s in group.skipped)
-    for r in group.runs:
-        if r.status == "running":
-            notes.append(
-                f"{label}: {r.name} is still running ({r.generations} generation(s) so far)"
-            )
-        if not math.isfinite(r.final_objective):
-            notes.append(
-                f"{label}: {r.name} has no successful evaluation (final objective: failed)"
-            )
-    return notes
-
-
-def _expanded_glob_notes(groups: Sequence[Group]) -> list[str]:
-    """Single runs named STEM-s0, STEM-s1, ...: probably a glob the shell expanded."""
-    stems: dict[str, int] = {}
-    for g in groups:
-        match = _SEED_SUFFIX.search(g.label)
-        if len(g.runs) == 1 and match:
-            stem = g.label[: match.start()]
-            stems[stem] = stems.get(stem, 0) + 1
-    return [
-        f"{n} single runs named {stem}-s<N> look like seeds of one method: quote the glob "
-        f"('{stem}-s*') or give their directory to compare them as one group"
-        for stem, n in stems.items()
-        if n > 1
-    ]
-
-
-def comparison_notes(groups: Sequence[Group], scenario: dict[str, Any]) -> list[str]:
-    """Warnings worth reading before the numbers."""
-    notes: list[str] = []
-    if scenario["differs"]:
-        notes.append(
-            "the runs are on different scenarios: "
-            f"{', '.join(scenario['differs'])} differ (see scenario in comparison.json)"
-        )
-        if "objective" in scenario["differs"]:
-            notes.append("their objectives differ, so objective values do not measure the same")
-    for label, sections in scenario["within_groups"].items():
-        notes.append(f"{label}: its runs differ in {', '.join(sections)}")
-    for group in groups:
-        notes.extend(_group_notes(group))
-    budgets = sorted({r.evaluations for g in groups for r in g.runs})
-    if len(budgets) > 1:
-        notes.append(
-            f"the runs used {budgets[0]} to {budgets[-1]} evaluations; final objectives compare "
-            "unequal budgets (see the right panel of the learning curves)"
-        )
-    notes.extend(_expanded_glob_notes(groups))
-    paths = [os.path.realpath(r.path) for g in groups for r in g.runs]
-    if len(set(paths)) < len(paths):
-        notes.append("some runs belong to more than one group")
-    return notes
 
 
 def build_comparison(arguments: Sequence[str]) -> Comparison:
@@ -385,4 +382,5 @@ def build_comparison(arguments: Sequence[str]) -> Comparison:
         scenario=scenario,
         notes=comparison_notes(groups, scenario),
         curves=curve_records({g.label: [r.curve for r in g.runs] for g in groups}),
+        mixed_versions=mixed_versions(groups),
     )

@@ -10,6 +10,10 @@ canvas; it never touches pyplot's global state.
 A group's curve stops at the generation its shortest run has reached, so every point is a
 statistic over the same seeds. Infinite values (no successful evaluation yet) are ``None`` in
 records and gaps in the figure.
+
+The curves are of the **search objective** (what the search saw), and say so on the axis. A
+group whose runs have been validated also gets its median **validated objective** (the
+validated best's held-out mean) as one marker at the end of its curve, labelled as such.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ class RunCurve:
     evaluations: tuple[int, ...]  # cumulative search evaluations at the end of the generation
     best_so_far: tuple[float, ...]  # math.inf until the first successful evaluation
     standard: tuple[float, ...]  # the standard leg's objective in that generation
+    validated: float | None = None  # validated objective of the final design, if validated
 
 
 @dataclass(frozen=True)
@@ -47,6 +52,8 @@ class CurveRecord:
     q1: list[float | None]
     q3: list[float | None]
     standard: list[float | None]
+    validated: float | None = None  # median validated objective over the validated runs
+    validated_runs: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly form."""
@@ -80,7 +87,19 @@ def curve_record(label: str, runs: Sequence[RunCurve]) -> CurveRecord:
         evaluations.append(float(np.median([r.evaluations[k] for r in runs])))
         standard.append(_median_finite([r.standard[k] for r in runs]))
     generation = list(runs[0].generation[:length])
-    return CurveRecord(label, len(runs), generation, evaluations, median, q1, q3, standard)
+    validated = [r.validated for r in runs if r.validated is not None]
+    return CurveRecord(
+        label,
+        len(runs),
+        generation,
+        evaluations,
+        median,
+        q1,
+        q3,
+        standard,
+        float(np.median(validated)) if validated else None,
+        len(validated),
+    )
 
 
 def curve_records(groups: Mapping[str, Sequence[RunCurve]]) -> list[CurveRecord]:
@@ -130,14 +149,31 @@ def learning_figure(records: Sequence[CurveRecord]) -> Any:
             x = np.asarray(getattr(record, x_name), dtype=float)
             colour = "black" if label == "standard leg" else colours[records.index(record)]
             ax.plot(x, _values(record.standard), color=colour, ls="--", label=label)
+        _validated_markers(ax, records, colours, x_name)
         ax.set_xlabel("generation" if x_name == "generation" else "evaluations (cumulative)")
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("best objective so far (lower is better)")
-    axes[0].set_title("vs generation")
-    axes[1].set_title("vs evaluations")
+    ylabel = "search objective, best so far [-] (lower is better)"
+    if any(r.validated is not None for r in records):
+        ylabel = "best objective [-]: search (lines), validated (diamonds)"
+    axes[0].set_ylabel(ylabel)
+    axes[0].set_title("search objective vs generation")
+    axes[1].set_title("search objective vs evaluations")
     axes[1].legend(fontsize="small", loc="best")
     return fig
+
+
+def _validated_markers(ax: Any, records: Sequence[CurveRecord], colours: list[str], x: str) -> None:
+    """A diamond at the end of each validated group's curve: its validated objective."""
+    for record, colour in zip(records, colours, strict=True):
+        if record.validated is None or not record.generation:
+            continue
+        end = float(getattr(record, x)[-1])
+        label = f"{record.label}: validated objective"
+        if record.seeds > 1:
+            label += f" (median of {record.validated_runs} of {record.seeds} runs)"
+        style = {"marker": "D", "ms": 7, "ls": "none", "color": colour, "mec": "black"}
+        ax.plot([end], [record.validated], label=label, **style)
 
 
 def render_learning_curves(records: Sequence[CurveRecord], out: Path) -> Path:

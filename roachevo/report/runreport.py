@@ -1,4 +1,10 @@
-"""``roachevo report``: a run's figures (report chapter 5) and a ``report.md`` embedding them."""
+"""``roachevo report``: a run's figures (report chapter 5) and a ``report.md`` embedding them.
+
+Every table and figure says which objective it shows: the **search objective** (on the episodes
+the search drew) or the **validated objective** (the mean over the held-out validation episodes
+of ``validation.json``). A validated run's report adds a "Validation" section: the validation
+table (the one ``roachevo verify`` prints, as Markdown), its sentence, and ``validation.png``.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +14,10 @@ from typing import Any
 
 from roachevo.design.record import Design
 from roachevo.report import figures
-from roachevo.report.summary import best_row, run_summary
+from roachevo.report.summary import run_best_row, run_summary
 from roachevo.report.tables import DESIGN_ROWS, METRIC_ROWS, fmt
 from roachevo.report.trajectory import plot_trajectories, trajectory_records
+from roachevo.report.validation_table import validation_sentence, validation_table
 from roachevo.sim.episode import Recording, Scenario, run_episode
 from roachevo.store import EvaluationRow, RunDir, StoreError
 
@@ -42,15 +49,41 @@ def _markdown_table(columns: dict[str, dict[str, Any] | None], rows: Sequence[tu
     return "\n".join(lines)
 
 
+_VALIDATION_HEADERS = {
+    "search obj.": "search objective",
+    "validated obj. [95 % CI]": "validated objective [95 % CI]",
+    "failed": "failed episodes",
+    "vs standard [95 % CI]": "difference to the standard [95 % CI]",
+    "p": "p (paired t-test)",
+}
+
+
+def markdown_from_table(table: Any, headers: dict[str, str] | None = None) -> str:
+    """A rich ``Table`` as a Markdown table (headers renamed by ``headers``, then one line per
+    row; ``|`` escaped)."""
+    rename = headers or {}
+
+    def cell(value: Any) -> str:
+        text = value.plain if hasattr(value, "plain") else str(value)
+        return text.replace("|", "\\|").replace("\n", " ")
+
+    columns = [[cell(c) for c in column.cells] for column in table.columns]
+    names = [rename.get(cell(c.header), cell(c.header)) for c in table.columns]
+    lines = ["| " + " | ".join(names) + " |"]
+    lines.append("|" + "---|" * len(table.columns))
+    lines += ["| " + " | ".join(row) + " |" for row in zip(*columns, strict=True)]
+    return "\n".join(lines)
+
+
 def _figures(
-    run: RunDir, out: Path, formats: Sequence[str]
+    run: RunDir, out: Path, formats: Sequence[str], validation: dict[str, Any] | None
 ) -> tuple[dict[str, list[Path]], figures.TradeoffRecords]:
     spec = run.loaded_spec().spec
     scenario = Scenario.from_spec(spec)
     with run.database(readonly=True) as db:
         generations = db.generations()
         rows = db.evaluations()
-        best = best_row(db)
+        best = run_best_row(run, db)
     if not generations:
         raise StoreError(f"{run.path}: no finished generation yet; nothing to report")
     made: dict[str, list[Path]] = {}
@@ -58,11 +91,14 @@ def _figures(
     def draw(name: str, fn: Any, records: Any, title: str) -> None:
         made[name] = [fn(records, out / f"{name}.{ext}", title) for ext in formats]
 
-    draw("learning_curve", figures.plot_curve, figures.curve_records(generations), spec.name)
+    curve = figures.curve_records(generations, validation)
+    draw("learning_curve", figures.plot_curve, curve, spec.name)
     initial = next((r for r in rows if r.role == "initial"), None)
+    validated = bool(validation and validation.get("best") is not None)
+    final = "final design (validated best)" if validated else "final design (search best)"
     tracks = {
         label: rec
-        for label, row in (("initial design", initial), ("final design (best)", best))
+        for label, row in (("initial design", initial), (final, best))
         if row is not None and (rec := _replay(scenario, row)) is not None
     }
     if tracks:
@@ -75,6 +111,9 @@ def _figures(
     tradeoff = figures.tradeoff_records(rows)
     draw("deviation_vs_cot", figures.plot_tradeoff, tradeoff, spec.name)
     draw("genes", figures.plot_genes, figures.gene_records(generations), f"{spec.name}: genes")
+    if validation and validation.get("designs"):
+        held_out = figures.validation_records(validation)
+        draw("validation", figures.plot_validation, held_out, f"{spec.name}: validated objective")
     return made, tradeoff
 
 
@@ -90,22 +129,71 @@ def build_report(
     if target.exists() and not target.is_dir():
         raise StoreError(f"{target}: exists and is not a directory")
     target.mkdir(parents=True, exist_ok=True)
-    made, tradeoff = _figures(run, target, formats)
+    validation = run.load_validation()
+    made, tradeoff = _figures(run, target, formats, validation)
     summary = run_summary(run)
-    text = _markdown(summary, made, tradeoff)
+    text = _markdown(summary, made, tradeoff, validation)
     path = target / "report.md"
     path.write_text(text, encoding="utf-8")
     return path
 
 
-def _markdown(
-    summary: dict[str, Any], made: dict[str, list[Path]], tradeoff: figures.TradeoffRecords
-) -> str:
+def _columns(
+    summary: dict[str, Any], validation: dict[str, Any] | None
+) -> dict[str, dict[str, Any] | None]:
+    """The design columns of the tables, each headed by the objective it shows."""
     columns = {
-        "initial": summary["initial"],
-        "final (best)": summary["best"],
-        "standard": summary["standard"],
+        "initial (search objective)": summary["initial"],
+        "search best (search objective)": summary["search_best"],
+        "standard (search objective)": summary["standard"],
     }
+    if validation and validation.get("designs"):
+        validated = validation.get("best") is not None  # else no design survived
+        columns["validated best (validated objective)"] = summary["best"] if validated else None
+        columns["standard (validated objective)"] = validation["designs"][-1]
+    return columns
+
+
+def _validation_section(validation: dict[str, Any], made: dict[str, list[Path]]) -> list[str]:
+    table = validation_table(validation)
+    lines = ["## Validation", "", validation_sentence(validation), ""]
+    lines += [f"{table.title}:", "", markdown_from_table(table, _VALIDATION_HEADERS)]
+    lines.append("")
+    if made.get("validation"):
+        lines += [
+            f"![validation]({made['validation'][0].name})",
+            "",
+            "Validated objective of each validated design on the same "
+            f"{validation['episodes']} held-out episode(s): the episodes (faint dots), their "
+            "mean with its 95 % Student-t confidence interval, and the standard leg's mean and "
+            "interval (dashed line, grey band).",
+            "",
+        ]
+    return lines
+
+
+_CAPTIONS = {
+    "learning_curve": "Search objective per generation: best of each generation, best so far, "
+    "and the standard leg (cf. report Fig. 5.1); a validated run adds, at the last generation, "
+    "the validated objective of its validated best and of the standard leg (95 % CI).",
+    "paths": "The ideal path, the initial design's and the final design's paths, replayed "
+    "from their stored seeds (cf. Figs. 5.3, 4.4).",
+    "last_generation": "Eq. 3.1 and Eq. 3.2 of each candidate of the last generation, on its "
+    "search episodes (cf. Fig. 5.4).",
+    "deviation_vs_cot": "Deviation vs cost of transport over all search evaluations "
+    "(least-squares slope {slope:.3g} m per unit CoT, Pearson r = {r:.2f}).",
+    "genes": "The genes of each generation's best design (by search objective).",
+}
+
+
+def _markdown(
+    summary: dict[str, Any],
+    made: dict[str, list[Path]],
+    tradeoff: figures.TradeoffRecords,
+    validation: dict[str, Any] | None,
+) -> str:
+    columns = _columns(summary, validation)
+    best = summary["best"] or {}
     lines = [
         f"# Run {summary['name']}",
         "",
@@ -113,6 +201,8 @@ def _markdown(
         f"{summary['generations_planned']} generations, {summary['evaluations']} evaluations "
         f"({summary['failures']} failed), {summary['wall_time']:.1f} s of evaluation",
         f"- spec hash: `{summary['spec_hash']}`",
+        f"- versions: metrics {summary['metrics_version']}, seed scheme "
+        f"{summary['seed_scheme']}; final objective: {best.get('source', 'search')} objective",
         "",
         "## Designs",
         "",
@@ -120,24 +210,17 @@ def _markdown(
         "",
         "## Metrics",
         "",
+        "Search objective: on the episodes the search drew; validated objective: the mean over "
+        "the held-out validation episodes.",
+        "",
         _markdown_table(columns, METRIC_ROWS),
         "",
-        "## Figures",
-        "",
     ]
-    captions = {
-        "learning_curve": "Objective per generation: best of each generation, best so far, "
-        "and the standard leg (cf. report Fig. 5.1).",
-        "paths": "The ideal path, the initial design's and the final design's paths, replayed "
-        "from their stored seeds (cf. Figs. 5.3, 4.4).",
-        "last_generation": "Eq. 3.1 and Eq. 3.2 of each candidate of the last generation "
-        "(cf. Fig. 5.4).",
-        "deviation_vs_cot": "Deviation vs cost of transport over all evaluations "
-        f"(least-squares slope {tradeoff.slope:.3g} m per unit CoT, Pearson r = "
-        f"{tradeoff.pearson_r:.2f}).",
-        "genes": "The genes of each generation's best design.",
-    }
-    for name, caption in captions.items():
+    if validation and validation.get("designs"):
+        lines += _validation_section(validation, made)
+    lines += ["## Figures", ""]
+    for name, caption in _CAPTIONS.items():
         if made.get(name):
-            lines += [f"![{name}]({made[name][0].name})", "", caption, ""]
+            text = caption.format(slope=tradeoff.slope, r=tradeoff.pearson_r)
+            lines += [f"![{name}]({made[name][0].name})", "", text, ""]
     return "\n".join(lines)

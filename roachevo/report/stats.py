@@ -11,6 +11,9 @@ floats (``math.inf`` allowed: a run whose every evaluation failed) and return pl
   2006 thresholds 0.147 / 0.33 / 0.474).
 - :func:`bootstrap_median_difference`: percentile bootstrap confidence interval of
   ``median(a) - median(b)``, each sample resampled with replacement, from a fixed seed.
+- :func:`sentence`: a pair in plain words; a difference whose confidence interval contains 0
+  is called "within noise" first, whatever its effect size.
+- :func:`episode_spread`: mean, standard deviation and range of per-episode values.
 
 The formulas are spelled out in ``docs/compare.md``.
 """
@@ -36,7 +39,11 @@ Values = Sequence[float] | np.ndarray
 
 METHODS = {
     # what each number of comparison.json is; printed into it under "statistics"
-    "final_objective": "best-so-far objective after the run's last finished generation",
+    "final_objective": "validated objective (the validated best design's held-out mean, "
+    "validation.json) of a validated run, else the search objective (best so far after the "
+    "run's last finished generation); 'objective' of each group and pair says which",
+    "within_noise": "the bootstrap CI of the difference contains 0: the sentence says 'within "
+    "noise' first, whatever the effect size",
     "spread": "median and quartiles over seeds (linear interpolation, numpy's default)",
     "difference": "median(a) - median(b) of the final objectives; negative: a is better",
     "ci": f"percentile bootstrap, {BOOTSTRAP_RESAMPLES} resamples of each group's seeds "
@@ -278,17 +285,20 @@ def _no_test(a: Sample, b: Sample) -> str:
     return f"no test is possible with one seed ({who} {verb} a single run)"
 
 
-def compare_samples(a: Sample, b: Sample) -> dict[str, Any]:
+def compare_samples(a: Sample, b: Sample, quantity: str = "objective") -> dict[str, Any]:
     """Everything compare reports for a pair: medians, difference, CI, test, effect, words.
 
-    The CI, the test and the effect size need at least two values on each side; otherwise
-    ``test`` says why there is none. Non-finite numbers become None (plain JSON).
+    ``quantity`` names what the values are (``"validated objective"``, ...) in the sentence
+    and under ``"objective"``. The CI, the test and the effect size need at least two values
+    on each side; otherwise ``test`` says why there is none. ``within_noise`` is whether the
+    CI contains 0 (None without a CI). Non-finite numbers become None (plain JSON).
     """
     med_a, med_b = median_iqr(a.values).median, median_iqr(b.values).median
     difference = med_a - med_b
     pair: dict[str, Any] = {
         "a": a.label,
         "b": b.label,
+        "objective": quantity,
         "n_a": len(a.values),
         "n_b": len(b.values),
         "median_a": med_a,
@@ -300,6 +310,7 @@ def compare_samples(a: Sample, b: Sample) -> dict[str, Any]:
         "cliffs_delta": None,
         "magnitude": None,
         "test": None,
+        "within_noise": None,
     }
     if min(len(a.values), len(b.values)) < 2:
         pair["test"] = _no_test(a, b)
@@ -307,6 +318,7 @@ def compare_samples(a: Sample, b: Sample) -> dict[str, Any]:
         interval = bootstrap_median_difference(a.values, b.values)
         if interval is not None:
             pair["ci"] = {"low": interval.low, "high": interval.high, "level": interval.level}
+            pair["within_noise"] = interval.low <= 0.0 <= interval.high
         test = mann_whitney(a.values, b.values)
         pair["mann_whitney"] = {"u": test.u, "p": test.p, "method": test.method}
         pair["cliffs_delta"] = cliffs_delta(a.values, b.values)
@@ -324,27 +336,41 @@ def shared_decimals(*values: float | None) -> list[str]:
 
 def _head(pair: dict[str, Any]) -> str:
     a, b, won = pair["a"], pair["b"], pair["wins"]
+    quantity = pair.get("objective", "objective")
     if won["of"] == 1:
         diff = pair["difference"]
         if diff is None or diff == 0:
-            return f"{a} and {b} reach the same objective"
+            return f"{a} and {b} reach the same {quantity}"
         relation = "better than" if diff < 0 else "worse than"
-        return f"{a} is {relation} {b} ({'lower' if diff < 0 else 'higher'} objective)"
+        return f"{a} is {relation} {b} on the {quantity} (lower is better)"
     unit = "seeds" if won["by_seed"] else "pairings of their runs"
-    return f"{a} is better than {b} in {won['wins']} of {won['of']} {unit} (lower objective)"
+    return f"{a} is better than {b} in {won['wins']} of {won['of']} {unit} on the {quantity}"
+
+
+def _noise_head(pair: dict[str, Any]) -> list[str]:
+    """The opening of a pair whose CI contains 0: "within noise" comes first."""
+    a, b, won, ci = pair["a"], pair["b"], pair["wins"], pair["ci"]
+    diff, low, high = shared_decimals(pair["difference"], ci["low"], ci["high"])
+    unit = "seeds" if won["by_seed"] else "pairings of their runs"
+    return [
+        f"within noise: {a} vs {b} on the {pair.get('objective', 'objective')}, median "
+        f"difference {diff} (95 % CI {low} to {high}, which contains 0)",
+        f"{a} is lower in {won['wins']} of {won['of']} {unit}",
+    ]
 
 
 def sentence(pair: dict[str, Any]) -> str:
     """The pair's result in plain words, from a's side (lower objective is better)."""
     ci = pair["ci"]
-    if ci:
+    if pair.get("within_noise"):
+        parts = _noise_head(pair)
+    elif ci:
         diff, low, high = shared_decimals(pair["difference"], ci["low"], ci["high"])
-        change = f"median difference {diff} (95 % CI {low} to {high})"
+        parts = [_head(pair), f"median difference {diff} (95 % CI {low} to {high})"]
     elif pair["n_a"] == pair["n_b"] == 1:
-        change = f"difference {shared_decimals(pair['difference'])[0]}"
+        parts = [_head(pair), f"difference {shared_decimals(pair['difference'])[0]}"]
     else:
-        change = f"median difference {shared_decimals(pair['difference'])[0]}"
-    parts = [_head(pair), change]
+        parts = [_head(pair), f"median difference {shared_decimals(pair['difference'])[0]}"]
     test = pair["mann_whitney"]
     if test is None:
         parts.append(str(pair["test"]))
@@ -352,3 +378,20 @@ def sentence(pair: dict[str, Any]) -> str:
         parts.append(f"Mann-Whitney U = {test['u']:g}, p = {test['p']:.2g} ({test['method']})")
         parts.append(f"Cliff's delta = {pair['cliffs_delta']:.2f} ({pair['magnitude']})")
     return "; ".join(parts)
+
+
+def episode_spread(values: Values) -> dict[str, float | int | None]:
+    """Mean, sample standard deviation (ddof 1; None for one value), min and max of the finite
+    ``values``, and ``n`` (how many are finite); all None but ``n`` when none is."""
+    arr = np.asarray(values, dtype=float).ravel()
+    arr = arr[np.isfinite(arr)]
+    if arr.size == 0:
+        return {"mean": None, "std": None, "min": None, "max": None, "n": 0}
+    std = float(arr.std(ddof=1)) if arr.size > 1 else None
+    return {
+        "mean": float(arr.mean()),
+        "std": std,
+        "min": float(arr.min()),
+        "max": float(arr.max()),
+        "n": int(arr.size),
+    }

@@ -1,22 +1,29 @@
 """Episode metrics of the report, section 3.2 (Eqs. 3.1-3.3), plus two extras.
 
-Everything is in the PATH frame: the caller has already projected the body's centre of
-mass (CoM) onto the path. Per control step ``t = 0..T`` (``t = 0`` is the initial state,
-before the first action) the caller has
+Everything is in the PATH frame: the caller has already projected the measured point onto
+the path: the whole robot's centre of mass (CoM), legs and tips included (``metrics.position:
+com``, the report's definition), or the torso's origin (``torso``, roachevo 0.1). Per control
+step ``t = 0..T`` (``t = 0`` is the initial state, before the first action) the caller has
 
-* ``s_t``: arc length of the CoM's projection along the path [m];
-* ``y_t``: signed lateral offset of the CoM from the path [m], positive to the left;
-* ``z_t``: CoM height above the terrain directly under it [m];
-* the CoM world position ``(x, y, z)`` [m], kept only as the trajectory for plots;
-* ``theta_{i,t}``: unwrapped angle of hip ``i = 1..6`` [rad] (hips rotate continuously);
-* ``F_{i,t}``: actuator torque of hip ``i`` applied during step ``t = 1..T`` [N m].
+* ``s_t``: arc length of the point's projection along the path [m];
+* ``y_t``: signed lateral offset of the point from the path [m], positive to the left;
+* ``z_t``: the point's height above the terrain directly under it [m];
+* the point's world position ``(x, y, z)`` [m], kept only as the trajectory for plots;
+
+and per physics substep ``k = 0..nT`` (``n`` substeps per control step; ``k = n t`` is the
+state after control step ``t``)
+
+* ``theta_{i,k}``: unwrapped angle of hip ``i = 1..6`` after substep ``k`` [rad] (hips
+  rotate continuously);
+* ``F_{i,k}``: actuator torque of hip ``i`` applied during substep ``k = 1..nT`` [N m].
 
 Metrics (lower is better for every metric in :data:`METRIC_NAMES`)::
 
     deviation            = sum_t |y_t - y_{t-1}| + |z_t - z_{t-1}|                (3.1) [m]
     distance          d  = s_T - s_0                                                    [m]
     d_eff                = max(d, d_min)                                                [m]
-    energy            E  = sum_t sum_i |F_{i,t}| * |theta_{i,t} - theta_{i,t-1}|         [J]
+    energy            E  = sum_k sum_i |F_{i,k}| * |theta_{i,k} - theta_{i,k-1}|         [J]
+                           (k over the n T physics substeps, the work actually done)
     cost_of_transport    = E / (m * g * d_eff)                                     (3.2) [-]
     normalized_deviation = deviation / d_eff                                       (3.3) [-]
     cross_track_error    = mean_{t=1..T} |y_t|                                          [m]
@@ -29,9 +36,10 @@ neither moves its hips nor its body scores 0 on both (see docs/metrics.md, "Cave
 
 Two implementations give bitwise-identical results on the same data: :func:`compute_metrics`
 (whole arrays, vectorised) and :class:`MetricAccumulator` (one control step at a time).
-Both sum the six joints of a step left to right (joint 1 first) and then accumulate the
-per-step increments sequentially in time order (``np.cumsum`` in :func:`compute_metrics`,
-``+=`` in the accumulator); both finish through the same :func:`_finalize`.
+Both sum the six joints of a substep left to right (joint 1 first), then the substeps of a
+control step in time order, and then accumulate the per-control-step increments
+sequentially in time order (``np.cumsum`` in :func:`compute_metrics`, ``+=`` in the
+accumulator); both finish through the same :func:`_finalize`.
 
 Non-finite inputs raise :class:`NonFiniteMetricError` (a ``ValueError``) naming the
 quantity, so a caller can mark the evaluation failed instead of reporting a score.
@@ -42,10 +50,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+
+METRICS_VERSION: int = 2
+"""Version of what the metrics measure, stored in every run's manifest. 1 (roachevo 0.1): the
+torso's origin in Eq. 3.1 and the last physics substep's torque times the whole control step's
+hip turn in Eq. 3.2. 2: the whole robot's centre of mass (``metrics.position: com``) and
+``|F| |d theta|`` accumulated per physics substep. Runs of another version are never resumed."""
 
 GRAVITY: float = 9.81
 """Gravitational acceleration g used in Eq. 3.2 [m/s^2]."""
@@ -101,8 +115,8 @@ class StepIncrement(NamedTuple):
     deviation: float
     """|y_t - y_{t-1}| + |z_t - z_{t-1}|, this step's term of Eq. 3.1 [m]."""
     energy: float
-    """sum_i |F_{i,t}| * |theta_{i,t} - theta_{i,t-1}|, this step's term of Eq. 3.2's
-    numerator [J]."""
+    """sum over this step's physics substeps k of sum_i |F_{i,k}| * |theta_{i,k} -
+    theta_{i,k-1}|, this step's term of Eq. 3.2's numerator [J]."""
 
 
 _new_tuple = tuple.__new__
@@ -112,7 +126,8 @@ _new_tuple = tuple.__new__
 class EpisodeMetrics:
     """Metrics of one episode (see the module docstring for the formulas).
 
-    ``trajectory`` is stored as a read-only float64 copy and takes no part in ``==`` or
+    ``trajectory`` is the world trajectory of the measured point (the robot's CoM, or the
+    torso's origin), stored as a read-only float64 copy; it takes no part in ``==`` or
     ``hash``: two episodes compare equal when their scalar metrics are equal.
     """
 
@@ -123,7 +138,7 @@ class EpisodeMetrics:
     progress: float  # -d [m]
     distance: float  # d = s_T - s_0 [m]
     energy: float  # numerator of Eq. 3.2 [J]
-    trajectory: FloatArray = field(compare=False, repr=False)  # (T+1, 3) CoM x, y, z [m]
+    trajectory: FloatArray = field(compare=False, repr=False)  # (T+1, 3) x, y, z [m]
 
     def __post_init__(self) -> None:
         traj = np.array(self.trajectory, dtype=np.float64)
@@ -215,15 +230,21 @@ def compute_metrics(
     Args:
         s: (T+1,) arc length along the path [m].
         lateral: (T+1,) signed lateral offset y from the path, positive left [m].
-        height: (T+1,) CoM height z above the terrain under it [m].
-        com: (T+1, 3) CoM world position [m]; returned as the trajectory.
-        hip_angles: (T+1, 6) unwrapped hip angles theta [rad].
-        hip_torques: (T, 6) hip torques F applied during steps 1..T [N m].
+        height: (T+1,) height z of the measured point above the terrain under it [m].
+        com: (T+1, 3) world position of the measured point (CoM or torso origin) [m];
+            returned as the trajectory.
+        hip_angles: (n T + 1, 6) unwrapped hip angles theta [rad] after each of the n
+            physics substeps per control step (row 0: initial state; row n t: after step t).
+            n is inferred from the row count; n = 1 gives one row per control step.
+        hip_torques: (n T, 6) hip torques F applied during substeps 1..nT [N m].
         total_mass: robot mass m [kg], > 0.
         d_min: floor on the distance in Eqs. 3.2 and 3.3 [m], > 0.
 
-    The per-step increments are accumulated with ``np.cumsum`` (sequential, time order) so
-    the result is bitwise equal to :class:`MetricAccumulator`'s. T = 800 takes ~55 us.
+    Eq. 3.2's numerator is ``E = sum_k sum_i |F_{i,k}| |theta_{i,k} - theta_{i,k-1}|``, k over
+    the substeps: the six joints of a substep are added left to right, the n substeps of a
+    control step in time order, and the per-step increments with ``np.cumsum`` (sequential,
+    time order), so the result is bitwise equal to :class:`MetricAccumulator`'s. T = 800
+    takes ~55 us (n = 1), ~75 us (n = 3).
 
     Raises:
         ValueError: on a wrong shape, T < 1, total_mass <= 0 or d_min <= 0.
@@ -238,21 +259,37 @@ def compute_metrics(
     y = _as_array("lateral", lateral, (n,))
     z = _as_array("height", height, (n,))
     traj = _as_array("com", com, (n, 3))
-    theta = _as_array("hip_angles", hip_angles, (n, N_HIPS))
-    torque = _as_array("hip_torques", hip_torques, (n - 1, N_HIPS))
+    n_sub = _substeps(np.shape(hip_angles), n - 1)
+    theta = _as_array("hip_angles", hip_angles, ((n - 1) * n_sub + 1, N_HIPS))
+    torque = _as_array("hip_torques", hip_torques, ((n - 1) * n_sub, N_HIPS))
 
     with np.errstate(over="ignore", invalid="ignore"):  # overflow: _finalize raises
         step_dev = np.abs(np.diff(y)) + np.abs(np.diff(z))
-        work = np.abs(torque) * np.abs(np.diff(theta, axis=0))
-        step_energy = work[:, 0].copy()
+        work = np.abs(torque) * np.abs(np.diff(theta, axis=0))  # (nT, 6) per substep, joint
+        sub_energy = work[:, 0].copy()
         for j in range(1, N_HIPS):  # joint order, as in MetricAccumulator.step
-            step_energy += work[:, j]
+            sub_energy += work[:, j]
+        per_step = sub_energy.reshape(n - 1, n_sub)
+        step_energy = per_step[:, 0].copy()
+        for k in range(1, n_sub):  # substep order, as in MetricAccumulator.step
+            step_energy += per_step[:, k]
         deviation = float(np.cumsum(step_dev)[-1])
         energy = float(np.cumsum(step_energy)[-1])
         abs_lateral_sum = float(np.cumsum(np.abs(y[1:]))[-1])
         distance = float(s_arr[-1] - s_arr[0])
     totals = _scalars(deviation, energy, abs_lateral_sum, n - 1, distance, total_mass, d_min)
     return _finalize(totals, traj)
+
+
+def _substeps(shape: tuple[int, ...], n_steps: int) -> int:
+    """Physics substeps per control step n implied by a (n T + 1, 6) ``hip_angles`` shape."""
+    rows = shape[0] if len(shape) == 2 and shape[1] == N_HIPS else 0
+    if rows < n_steps + 1 or (rows - 1) % n_steps:
+        raise ValueError(
+            f"hip_angles must have shape (n T + 1, {N_HIPS}) for T = {n_steps} control steps "
+            f"of n >= 1 substeps, e.g. ({n_steps + 1}, {N_HIPS}); got {shape}"
+        )
+    return (rows - 1) // n_steps
 
 
 def _check_finite(named: Sequence[tuple[str, Sequence[float]]]) -> None:
@@ -267,6 +304,21 @@ def _named_state(
 ) -> list[tuple[str, Sequence[float]]]:
     """A state's values by quantity name, for :func:`_check_finite`."""
     return [("s", (s,)), ("lateral", (y,)), ("height", (z,)), ("com", com), ("hip_angles", angles)]
+
+
+_ROW = (list, tuple, np.ndarray)  # a row of 6 hip values inside one control step's rows
+
+
+def _substep_work(
+    prev: Sequence[float], angles: Sequence[float], torques: Sequence[float]
+) -> float:
+    """sum_i |F_i| |theta_i - theta_i,prev| of one substep, joints left to right as
+    :func:`compute_metrics` adds its columns (bitwise equal)."""
+    p0, p1, p2, p3, p4, p5 = prev
+    a0, a1, a2, a3, a4, a5 = angles
+    f0, f1, f2, f3, f4, f5 = torques
+    w = abs(f0) * abs(a0 - p0) + abs(f1) * abs(a1 - p1) + abs(f2) * abs(a2 - p2)
+    return w + abs(f3) * abs(a3 - p3) + abs(f4) * abs(a4 - p4) + abs(f5) * abs(a5 - p5)
 
 
 class MetricAccumulator:
@@ -326,43 +378,56 @@ class MetricAccumulator:
         lateral: float,
         height: float,
         com: Vector,
-        hip_angles: Vector,
-        hip_torques: Vector,
+        hip_angles: Vector | Sequence[Vector] | npt.NDArray[np.floating],
+        hip_torques: Vector | Sequence[Vector] | npt.NDArray[np.floating],
     ) -> StepIncrement:
         """Add control step t: state after it, torques applied during it.
 
-        ``s`` [m], ``lateral`` y [m], ``height`` z [m], ``com`` 3 world coordinates [m],
-        ``hip_angles`` 6 unwrapped angles [rad], ``hip_torques`` 6 torques [N m]. Returns
-        this step's terms of Eq. 3.1 [m] and of Eq. 3.2's numerator [J]. Plain-float
-        arithmetic, numpy arrays turned into lists first: one call takes ~1.2 us with list
-        inputs, ~1.5 us with numpy arrays (timeit, CPython 3.11, numpy 2.4, AMD EPYC).
+        ``s`` [m], ``lateral`` y [m], ``height`` z [m], ``com`` 3 world coordinates [m];
+        ``hip_angles`` the 6 unwrapped hip angles [rad] after each of the step's n physics
+        substeps and ``hip_torques`` the 6 torques [N m] applied during each: n rows of 6
+        (the last angle row is the state after step t), or 6 plain values for n = 1. The
+        energy increment is ``sum_k sum_i |F_{i,k}| |theta_{i,k} - theta_{i,k-1}|`` over the
+        substeps k (joints left to right, then substeps in order, as :func:`compute_metrics`).
+        Returns this step's terms of Eq. 3.1 [m] and of Eq. 3.2's numerator [J]. Plain-float
+        arithmetic, numpy arrays turned into lists first: one call takes ~1.2 us (n = 1) /
+        ~2.5 us (n = 3) with list inputs (timeit, CPython 3.11, numpy 2.4, AMD EPYC).
         """
         prev = self._prev_angles
         if prev is None:
             raise RuntimeError("MetricAccumulator.step() called before reset()")
-        if isinstance(hip_angles, np.ndarray):
-            hip_angles = hip_angles.tolist()
-        if isinstance(hip_torques, np.ndarray):
-            hip_torques = hip_torques.tolist()
+        # Any: 6 values or rows of 6, told apart below; a wrong shape raises ValueError.
+        angles_in: Any = hip_angles.tolist() if isinstance(hip_angles, np.ndarray) else hip_angles
+        torques_in: Any = (
+            hip_torques.tolist() if isinstance(hip_torques, np.ndarray) else hip_torques
+        )
         if isinstance(com, np.ndarray):
             com = com.tolist()
         try:
-            a0, a1, a2, a3, a4, a5 = hip_angles
-            f0, f1, f2, f3, f4, f5 = hip_torques
             cx, cy, cz = com
-        except ValueError as exc:
+            last: Sequence[float]
+            if isinstance(angles_in[0], _ROW) or isinstance(torques_in[0], _ROW):
+                angle_rows, torque_rows = angles_in, torques_in
+                de, last = 0.0, prev  # 0.0 + w == w exactly, as compute_metrics' first column
+                for angles, torques in zip(angle_rows, torque_rows, strict=True):
+                    de += _substep_work(last, angles, torques)  # substeps in time order
+                    last = angles
+                if not angle_rows:
+                    raise ValueError("no substeps")
+            else:  # 6 plain values each: one substep (the loop would cost ~0.6 us)
+                angle_rows, torque_rows = (angles_in,), (torques_in,)
+                de, last = _substep_work(prev, angles_in, torques_in), angles_in
+            a0, a1, a2, a3, a4, a5 = last
+        except (ValueError, IndexError, TypeError) as exc:
             raise ValueError(
-                f"step() needs {N_HIPS} hip_angles, {N_HIPS} hip_torques and 3 com values"
+                f"step() needs {N_HIPS} hip_angles, {N_HIPS} hip_torques (or as many rows of "
+                f"{N_HIPS} of each, one per physics substep) and 3 com values"
             ) from exc
-        p0, p1, p2, p3, p4, p5 = prev
         s, y, z = float(s), float(lateral), float(height)
         ddev = abs(y - self._y) + abs(z - self._z)
-        # Joint order, left to right, as compute_metrics sums its columns (bitwise equal).
-        de = abs(f0) * abs(a0 - p0) + abs(f1) * abs(a1 - p1) + abs(f2) * abs(a2 - p2)
-        de = de + abs(f3) * abs(a3 - p3) + abs(f4) * abs(a4 - p4) + abs(f5) * abs(a5 - p5)
         if not math.isfinite(ddev + de + s + cx + cy + cz):  # one check on the fast path
-            named = _named_state(s, y, z, (cx, cy, cz), (a0, a1, a2, a3, a4, a5))
-            named += [("hip_torques", (f0, f1, f2, f3, f4, f5))]
+            named = _named_state(s, y, z, (cx, cy, cz), [a for r in angle_rows for a in r])
+            named += [("hip_torques", [f for r in torque_rows for f in r])]
             named += [("deviation increment", (ddev,)), ("energy increment", (de,))]
             _check_finite(named)  # passes if only this check's own sum overflowed
         self._deviation += ddev

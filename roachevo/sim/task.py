@@ -4,8 +4,11 @@
 Environment`` whose action is the steering command ``u`` in ``[-1, 1]`` (``u > 0`` turns left;
 the gait itself runs inside the task) and whose reward is the negative per-step increment of
 the spec's objective, so the undiscounted return of an episode is ``-objective``. The physics
-is the same compiled model the fast evaluator steps, advanced with the same ``mj_step`` calls,
-so the two give bitwise identical metrics on flat ground (tested).
+is the same compiled model the fast evaluator steps, advanced with the same ``mj_step`` calls
+one physics substep at a time (:class:`SubstepPhysics` keeps each substep's hip torques and
+angles for Eq. 3.2), and the metrics are measured at the same point (the robot's centre of
+mass, or the torso's origin: ``metrics.position``), so the two give bitwise identical metrics
+and rewards (tested).
 
 Observations (all float64): ``position`` (torso x, y, z [m]), ``orientation`` (torso
 quaternion w, x, y, z), ``velocity`` (torso linear [m/s] and angular [rad/s] velocity, world
@@ -19,8 +22,10 @@ from __future__ import annotations
 import math
 import os
 from collections import OrderedDict
+from collections.abc import Sequence
 from typing import Any
 
+import mujoco
 import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -31,23 +36,65 @@ from dm_control.rl import control
 from dm_env import specs
 
 from roachevo.design.record import Design
+from roachevo.sim import conditions
+from roachevo.sim.conditions import Start
 from roachevo.sim.controllers import wrap_angle
-from roachevo.sim.episode import Scenario
+from roachevo.sim.episode import Scenario, start_state
 from roachevo.sim.metrics import MetricAccumulator, objective
-from roachevo.sim.walker import WalkerModel, check_state, initial_state, reset_data
+from roachevo.sim.walker import (
+    WalkerModel,
+    check_state,
+    reset_data,
+    robot_com,
+)
 from roachevo.spec.model import Spec
+
+
+class SubstepPhysics(dm_mujoco.Physics):
+    """A ``Physics`` whose ``step(nstep)`` takes its ``nstep`` physics steps one ``mj_step`` at a
+    time (the same calls and bits as ``mj_step(m, d, nstep)``; ``legacy_step`` is ignored) and
+    keeps, for the last call, each substep's hip torques [N m] and the hip angles after it
+    [rad]: what Eq. 3.2 sums per substep. Call :meth:`track_hips` first."""
+
+    _hip_qpos_adr: list[int] | None = None
+    substep_torques: Sequence[list[float]] = ()
+    """Actuator torques of the 6 hips during each substep of the last ``step`` [N m]."""
+    substep_angles: Sequence[list[float]] = ()
+    """Unwrapped hip angles after each substep of the last ``step`` [rad]."""
+
+    def track_hips(self, hip_qpos_adr: tuple[int, ...]) -> None:
+        """Record the hips at these ``qpos`` addresses (actuator i drives hip i)."""
+        self._hip_qpos_adr = list(hip_qpos_adr)
+
+    def step(self, nstep: int = 1) -> None:
+        """Advance ``nstep`` physics steps, recording the hips after each."""
+        hips = self._hip_qpos_adr
+        if hips is None:
+            raise RuntimeError("SubstepPhysics.step() called before track_hips()")
+        m, d = self.model.ptr, self.data.ptr
+        torques, angles = [], []
+        with self.check_invalid_state():  # one check per call, as Physics.step does
+            for _ in range(nstep):
+                mujoco.mj_step(m, d)
+                torques.append(d.actuator_force.tolist())
+                angles.append(d.qpos[hips].tolist())
+        self.substep_torques, self.substep_angles = torques, angles
 
 
 class FollowPath(control.Task):
     """Crawl along the scenario's path; reward = minus the objective's per-step increment."""
 
-    def __init__(self, scenario: Scenario, walker: WalkerModel, seed: int):
+    def __init__(
+        self, scenario: Scenario, walker: WalkerModel, seed: int, start: Start | None = None
+    ):
         self.random = np.random.RandomState(seed)  # dm_control convention; unused
         self.scenario = scenario
         self.walker = walker
         self.seed = seed
+        self.start = start or Start()
         self.failure: str | None = None
         self._acc = MetricAccumulator(walker.total_mass)
+        self._scratch = mujoco.MjData(walker.model)  # for the CoM, leaving physics.data alone
         self._gait = walker.gait()
         self._hips = list(walker.hip_qpos_adr)
         self._hint = 0.0
@@ -57,11 +104,15 @@ class FollowPath(control.Task):
     # dm_control hooks, in the order they run ------------------------------------------------
     def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
         """Reset to the walker's fully specified initial state at the path start."""
-        x0, y0, heading = self.scenario.path.start_pose()
+        if not isinstance(physics, SubstepPhysics):
+            raise TypeError("FollowPath needs a SubstepPhysics (make_environment builds one)")
+        physics.track_hips(self.walker.hip_qpos_adr)
         data = physics.data.ptr
-        state = initial_state(self.walker, self.seed, (x0, y0), heading, scratch=data)
+        start = self.start
+        state = start_state(self.scenario, self.walker, self.seed, start, data)
         reset_data(self.walker, data, state)  # same reset as the fast evaluator
         self._gait = self.walker.gait()
+        self._gait.reset(start.gait_phase, start.gait_phase)
         self._hint, self._last_objective, self.failure = 0.0, 0.0, None
         s, lateral, height, com, hips = self._frame(physics)
         self._acc.reset(s, lateral, height, com, hips)
@@ -72,9 +123,12 @@ class FollowPath(control.Task):
         physics.data.ctrl[:] = self._gait.step(u)
 
     def after_step(self, physics: dm_mujoco.Physics) -> None:
-        """Accumulate the metrics; the reward is minus this step's objective increment."""
-        s, lateral, height, com, hips = self._frame(physics)
-        self._acc.step(s, lateral, height, com, hips, physics.data.actuator_force.tolist())
+        """Accumulate the metrics (hip work per physics substep, Eq. 3.2); the reward is minus
+        this step's objective increment."""
+        assert isinstance(physics, SubstepPhysics)
+        s, lateral, height, point, _ = self._frame(physics)
+        angles, torques = physics.substep_angles, physics.substep_torques
+        self._acc.step(s, lateral, height, point, angles, torques)
         current = objective(self._acc.scalars(), self.scenario.objective_terms)
         self._reward = self._last_objective - current
         self._last_objective = current
@@ -112,8 +166,16 @@ class FollowPath(control.Task):
     def _frame(
         self, physics: dm_mujoco.Physics
     ) -> tuple[float, float, float, tuple[float, float, float], list[float]]:
+        """(s, lateral, height, world position) of the measured point, and the hip angles."""
         q = physics.data.qpos
-        x, y, z = q[:3].tolist()
+        position = self.scenario.position
+        if position == "com":  # as the fast evaluator's, bitwise (walker.robot_com)
+            self._scratch.qpos[:] = q
+            x, y, z = robot_com(self.walker, self._scratch).tolist()
+        elif position == "torso":
+            x, y, z = q[:3].tolist()
+        else:
+            raise ValueError(f"metrics position must be 'com' or 'torso', got {position!r}")
         proj = self.scenario.path.project(x, y, self._hint)
         self._hint = proj.s
         height = z - self.walker.terrain.height(x, y)
@@ -132,12 +194,17 @@ def _yaw(q: np.ndarray) -> float:
 def make_environment(
     source: Spec | Scenario, design: Design, seed: int = 0, draw_path: bool = True
 ) -> control.Environment:
-    """A dm-control environment of the scenario with ``design`` on the redesigned legs."""
+    """A dm-control environment of the scenario with ``design`` on the redesigned legs.
+
+    The episode's conditions (spec section ``conditions``) are drawn from ``seed``, as the fast
+    evaluator draws them: the same seed meets the same hills, payload and start.
+    """
     scenario = source if isinstance(source, Scenario) else Scenario.from_spec(source)
+    scenario, start = conditions.apply(scenario, conditions.draw(scenario.conditions, seed))
     walker = scenario.build(design, draw_path=draw_path)
-    physics = dm_mujoco.Physics.from_model(wrapper.MjModel(walker.model))
-    physics.legacy_step = False  # plain mj_step(nstep), exactly as the fast evaluator
-    task = FollowPath(scenario, walker, seed)
+    physics = SubstepPhysics.from_model(wrapper.MjModel(walker.model))
+    physics.legacy_step = False  # plain mj_step calls, one per substep, as the fast evaluator
+    task = FollowPath(scenario, walker, seed, start)
     dt = scenario.control_timestep
     return control.Environment(
         physics,

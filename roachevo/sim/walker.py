@@ -35,6 +35,7 @@ KNEE_STOP = 0.5 * math.pi  # rad, end stops of the compliant hinges
 KNEE_MIN_DAMPING = 1e-4  # N m s/rad
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 TWO_PI = 2.0 * math.pi
+PAYLOAD_RADIUS = 0.01  # m, the payload sphere at the body's centre (no contacts)
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,8 @@ class RobotParams:
     ``stance_sweep`` centred on straight down during the fraction ``duty`` of a revolution and
     swings over the top during the rest, the speed changes smoothed over ``clock_smoothing``
     rad of phase. Hip servo: ``kp (target - q) - kv dq``, clamped to ``max_torque``;
-    ``hip_armature`` is the motor's reflected rotor inertia.
+    ``hip_armature`` is the motor's reflected rotor inertia. ``payload`` [kg] is a point-like
+    mass at the body's centre (a 1 cm sphere without contacts; none when 0).
     """
 
     body_length: float = 0.15
@@ -73,6 +75,7 @@ class RobotParams:
     hip_armature: float = 5e-5
     hip_damping: float = 1e-4
     knee_damping_ratio: float = 0.5
+    payload: float = 0.0
 
     def __post_init__(self) -> None:
         coerce_numbers(self)
@@ -90,6 +93,8 @@ class RobotParams:
             raise ValueError("clock_smoothing must be in [0, 2 pi min(duty, 1 - duty)]")
         if min(self.max_torque, self.gait_frequency, self.hip_kp) <= 0.0:
             raise ValueError("max_torque, gait_frequency and hip_kp must be > 0")
+        if self.payload < 0.0:
+            raise ValueError("payload must be >= 0 kg")
 
 
 class Gait:
@@ -272,6 +277,11 @@ def _robot_xml(robot: RobotParams, design: Design, timestep: float) -> tuple[str
         f'<geom name="{TORSO}" type="box" size="{half}" mass="{robot.body_mass!r}" '
         'rgba="0.8 0.5 0.2 1"/>'
     )
+    if robot.payload > 0.0:
+        body += (
+            f'<geom name="payload" type="sphere" size="{PAYLOAD_RADIUS!r}" '
+            f'mass="{robot.payload!r}" contype="0" conaffinity="0" group="3"/>'
+        )
     body += "".join(_leg_xml(robot, design, leg, timestep) for leg in LEGS) + "</body>"
     t = robot.max_torque
     act = "".join(
@@ -351,16 +361,19 @@ def initial_state(
     position_noise: float = 0.0,
     heading_noise: float = 0.0,
     scratch: mujoco.MjData | None = None,
+    gait_phase: float = 0.0,
 ) -> FloatArray:
     """Full physics state (``mjSTATE_FULLPHYSICS``) of the walker at rest, ready to walk.
 
     Body level and yawed to ``heading`` (rad from +x) at ``start_xy`` (m); hips at the gait's
     phase 0 (tripod A straight down, tripod B straight up); compliant hinges unbent; zero
     velocities; lowered until its lowest point is :data:`START_GAP` above the terrain.
-    Gaussian noise (std ``position_noise`` m on x and y, ``heading_noise`` rad) is drawn from
-    ``rng_or_seed``; with zero noise the result does not depend on it. Apply it with
-    :func:`reset_data`, or pass it to ``mujoco.rollout``. ``scratch`` (optional) is an
-    ``MjData`` of the model to compute in (saves the ~0.5 ms of allocating one); it is reset.
+    ``gait_phase`` (rad) starts both sides of the gait at that phase instead of 0 (the episode's
+    :class:`Gait` must be reset to it too). Gaussian noise (std ``position_noise`` m on x and y,
+    ``heading_noise`` rad) is drawn from ``rng_or_seed``; with zero noise the result does not
+    depend on it. Apply it with :func:`reset_data`, or pass it to ``mujoco.rollout``.
+    ``scratch`` (optional) is an ``MjData`` of the model to compute in (saves the ~0.5 ms of
+    allocating one); it is reset.
     """
     if isinstance(rng_or_seed, np.random.Generator):
         rng = rng_or_seed
@@ -373,7 +386,9 @@ def initial_state(
     yaw = heading + float(dyaw)
     data.qpos[:7] = (start_xy[0] + dx, start_xy[1] + dy, 0.0, math.cos(yaw / 2), 0, 0, 0)
     data.qpos[6] = math.sin(yaw / 2)
-    data.qpos[list(walker.hip_qpos_adr)] = walker.gait().hip_angles()
+    gait = walker.gait()
+    gait.reset(gait_phase, gait_phase)
+    data.qpos[list(walker.hip_qpos_adr)] = gait.hip_angles()
     mujoco.mj_kinematics(m, data)
     data.qpos[2] = START_GAP - arenas.clearance(
         m, data, walker.terrain, list(walker.robot_geom_ids)
@@ -388,6 +403,20 @@ def reset_data(walker: WalkerModel, data: mujoco.MjData, state: FloatArray) -> N
     mujoco.mj_resetData(walker.model, data)
     mujoco.mj_setState(walker.model, data, state, FULL)
     mujoco.mj_forward(walker.model, data)
+
+
+def robot_com(walker: WalkerModel, data: mujoco.MjData) -> FloatArray:
+    """World position [m] of the whole robot's centre of mass (legs and tips included) at
+    ``data.qpos``: ``data.subtree_com[torso_id]`` after ``mj_kinematics`` + ``mj_comPos``.
+
+    That is the computation ``mj_step``'s forward pass makes, so it gives the same bits as the
+    ``subtree_com`` read after the *next* step (``mj_step`` computes the CoM, then integrates:
+    after a step ``subtree_com`` is the CoM of the state before it). It overwrites ``data``'s
+    position-dependent quantities (about 2 us); pass a scratch ``MjData`` to keep them.
+    """
+    mujoco.mj_kinematics(walker.model, data)
+    mujoco.mj_comPos(walker.model, data)
+    return data.subtree_com[walker.torso_id].copy()
 
 
 def open_loop_controls(walker: WalkerModel, steps: int, u: float = 0.0) -> FloatArray:

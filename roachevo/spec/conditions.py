@@ -193,8 +193,12 @@ class Conditions(SpecModel):
 
     @property
     def vary(self) -> bool:
-        """Whether anything differs between episodes."""
-        return any(varies(entry) for _, _, entry in self.entries())
+        """Whether an episode can differ from another: an entry that takes several values, or
+        a noise whose standard deviation is not 0 (drawn afresh in every episode)."""
+        if any(varies(entry) for _, _, entry in self.entries()):
+            return True
+        noises = (self.start.position_noise, self.start.heading_noise, self.sensing.line_noise)
+        return any(entry is not None and bounds(entry)[1] > 0.0 for entry in noises)
 
 
 class MetricsSpec(SpecModel):

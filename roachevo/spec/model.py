@@ -73,10 +73,18 @@ class Spec(SpecModel):
     output: OutputSpec = Field(default_factory=OutputSpec, description="Storage.")
 
     @property
+    def episodes_vary(self) -> bool:
+        """Whether two episodes of a design can differ: varied conditions, or the line
+        sensor's own noise (``controller.noise``, seeded per episode)."""
+        sensor_noise = isinstance(self.controller, LineSensor) and self.controller.noise > 0.0
+        overridden = self.conditions.sensing.line_noise is not None
+        return self.conditions.vary or (sensor_noise and not overridden)
+
+    @property
     def common_conditions(self) -> bool:
         """Whether designs of an iteration share episode seeds (paired comparisons)."""
         flag = self.evaluation.common_conditions
-        return self.conditions.vary if flag is None else flag
+        return self.episodes_vary if flag is None else flag
 
     @model_validator(mode="after")
     def _cross_checks(self, info: ValidationInfo) -> Spec:
@@ -103,7 +111,7 @@ def cross_field_problems(spec: Spec) -> list[Problem]:
 def spec_warnings(spec: Spec) -> list[str]:
     """Valid but probably unintended settings, one line each."""
     out = []
-    if spec.evaluation.episodes > 1 and not spec.conditions.vary:
+    if spec.evaluation.episodes > 1 and not spec.episodes_vary:
         out.append(
             f"evaluation.episodes is {spec.evaluation.episodes} but no condition varies: every "
             "episode of a design will be identical (add a conditions: section, or use 1)"
