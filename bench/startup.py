@@ -5,13 +5,14 @@ repeated ``--repeats`` times; it prints the best wall time, the time over a bare
 (``python -c pass``, measured in the same run: the baseline) and the process's own peak
 resident memory (``os.wait4``'s ``ru_maxrss`` of that one child). The cases: the bare
 interpreter, ``roachevo --version``, ``roachevo --help``, the run command's own imports
-(``roachevo.cli.runner``), the dm-control task, torch (REINFORCE and actor-critic) and cma
+(``roachevo.runs.runner``; ``roachevo.cli.runner`` before it moved), the dm-control task,
+torch (REINFORCE and actor-critic) and cma
 (CMA-ES only). ``--importtime MODULE`` also prints the heaviest top-level packages that
 importing MODULE pulls in, from ``python -X importtime``. ``--root DIR`` measures another
 checkout of roachevo instead of this one (an older commit, for a before/after). Run from the
 repository root::
 
-    python bench/startup.py [--repeats 5] [--importtime roachevo.cli.runner] [--root DIR]
+    python bench/startup.py [--repeats 5] [--importtime roachevo.runs.runner] [--root DIR]
 """
 
 from __future__ import annotations
@@ -29,7 +30,11 @@ CASES = {
     "python -c pass (baseline)": ["-c", "pass"],
     "roachevo --version": ["-m", "roachevo", "--version"],
     "roachevo --help": ["-m", "roachevo", "--help"],
-    "import roachevo.cli.runner": ["-c", "import roachevo.cli.runner"],
+    "import roachevo.runs.runner": [
+        "-c",
+        "try:\n import roachevo.runs.runner\n"
+        "except ModuleNotFoundError:\n import roachevo.cli.runner",
+    ],
     "import roachevo.sim.task": ["-c", "import roachevo.sim.task"],
     "import torch": ["-c", "import torch"],
     "import cma": ["-c", "import cma"],

@@ -60,7 +60,7 @@ def test_evaluate_bench_prints_ratios_and_the_ceiling() -> None:
 
 
 def test_startup_bench_times_each_case_against_the_bare_interpreter() -> None:
-    out = _bench("startup.py", "--repeats", "1", "--importtime", "roachevo.cli.runner")
+    out = _bench("startup.py", "--repeats", "1", "--importtime", "roachevo.runs.runner")
     rows = {
         label: line[len(label) :].split()
         for line in out.splitlines()
@@ -72,7 +72,7 @@ def test_startup_bench_times_each_case_against_the_bare_interpreter() -> None:
     for wall, over, mib in rows.values():
         assert float(wall) > 0 and float(over) >= 0 and float(mib) > 0
     breakdown = out.split("-X importtime):", 1)[1].split()
-    assert breakdown[0] == "roachevo.cli.runner" and float(breakdown[1]) > 0
+    assert breakdown[0] == "roachevo.runs.runner" and float(breakdown[1]) > 0
 
 
 def test_breakdown_bench_splits_an_episode_into_parts() -> None:
@@ -135,13 +135,18 @@ def test_variation_bench_prints_rates_and_the_ratio() -> None:
 def test_variation_study_validates_every_run_on_the_same_held_out_episodes(tmp_path) -> None:
     out_file = tmp_path / "study.json"
     args = ["--terrain", "flat", "--seeds", "1", "--generations", "1", "--population", "3"]
-    args += ["--iterations", "1", "--top-k", "2", "--episodes", "3", "--out", str(out_file)]
+    args += ["--iterations", "1", "--top-k", "2", "--episodes", "3", "--confirm", "3"]
+    args += ["--out", str(out_file)]
     _bench("variation_study.py", *args)
     import json
 
     data = json.loads(out_file.read_text())
     nominal, robust = data["flat"]["nominal"][0], data["flat"]["robust"][0]
     assert nominal["standard"]["validated"] == robust["standard"]["validated"]  # same episodes
+    assert nominal["standard"]["confirmed"] == robust["standard"]["confirmed"]
     for entry in (nominal, robust):
         assert len(entry["failures_top_k"]) == 2
         assert set(entry["search_best"]["vs_standard"]) >= {"difference", "ci", "p", "verdict"}
+        assert entry["confirm_search_best"]["search_objective"] == (
+            entry["search_best"]["search_objective"]
+        )

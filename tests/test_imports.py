@@ -22,6 +22,7 @@ RANK = {
     "store": 3,
     "evolve": 4,  # drives optimisers through a backend
     "report": 4,
+    "runs": 4.5,  # orchestration: evolve + backends + store, for the CLI and other entry points
     "cli": 5,
 }
 

@@ -236,3 +236,15 @@ def test_verify_scores_an_old_run_with_the_new_metrics(old_run: Path) -> None:
     assert run_rows(old_run) == before  # the run's own rows are untouched
     summary = json.loads(cli("show", str(old_run), "--json").stdout)
     assert summary["best"]["source"] == "validated"
+
+
+def test_confirmation_episodes_are_disjoint_from_the_validation_episodes() -> None:
+    from roachevo.evolve.validation import validation_seeds
+    from roachevo.spec.loader import load_spec
+
+    spec = load_spec(ROOT / "examples" / "robust-flat-straight.yaml").spec
+    first, later = validation_seeds(spec, 8), validation_seeds(spec, 8, first=8)
+    assert len(set(first)) == len(set(later)) == 8 and not set(first) & set(later)
+    assert validation_seeds(spec, 16)[8:] == later
+    nominal = load_spec(ROOT / "examples" / "flat-straight.yaml").spec
+    assert len(validation_seeds(nominal, 32)) == 1  # nothing varies: one episode says it all

@@ -57,7 +57,7 @@ def run(
         loaded = load_spec(spec_path, overrides=overrides)
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
-    from roachevo.cli.runner import start_run
+    from roachevo.runs.runner import start_run
 
     print_warnings(loaded)
     target = runs_dir or Path(loaded.spec.output.runs_dir)
@@ -107,8 +107,8 @@ def _run_study(
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
     from roachevo.cli.progress import ProgressDisplay
-    from roachevo.cli.runner import start_study
     from roachevo.report.summary import run_summary
+    from roachevo.runs.runner import start_study
 
     target = runs_dir or Path(studies[0].spec.output.runs_dir)
     outcomes = _guarded(
@@ -142,7 +142,7 @@ def resume(
     json_: JsonOption = False,
 ) -> None:
     """Continue an interrupted run from its last checkpoint, or extend a finished one."""
-    from roachevo.cli.runner import resume_run
+    from roachevo.runs.runner import resume_run
 
     outcome = _guarded(
         lambda display: resume_run(run_dir, generations, workers, display), run_dir.name, json_

@@ -26,9 +26,9 @@ def verify(
     json_: JsonOption = False,
 ) -> None:
     """Validate a run's best designs and the standard leg on held-out episodes (paired)."""
-    from roachevo.cli.runner import verify_run
     from roachevo.report.summary import validation_summary
     from roachevo.report.validation_table import validation_sentence, validation_table
+    from roachevo.runs.runner import verify_run
     from roachevo.store import StoreError
 
     try:

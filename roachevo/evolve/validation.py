@@ -69,10 +69,11 @@ def distinct_best(rows: Sequence[tuple[dict[str, Any], float, int]], k: int) -> 
     return out
 
 
-def validation_seeds(spec: Spec, episodes: int) -> list[int]:
-    """The held-out episode seeds (one when no condition varies)."""
+def validation_seeds(spec: Spec, episodes: int, first: int = 0) -> list[int]:
+    """The held-out episode seeds ``first .. first + episodes - 1`` of the validation stream
+    (one when no condition varies)."""
     n = episodes if spec.episodes_vary else min(episodes, 1)
-    return [derive_seed(spec.seed, VALIDATION, e) for e in range(n)]
+    return [derive_seed(spec.seed, VALIDATION, e) for e in range(first, first + n)]
 
 
 def t_interval(values: Sequence[float]) -> tuple[float, float] | None:
@@ -151,10 +152,13 @@ def validate(
     backend: Backend,
     candidates: Sequence[Candidate],
     episodes: int | None = None,
+    first: int = 0,
 ) -> dict[str, Any]:
-    """Evaluate the candidates and the standard leg on the held-out episodes (module docs)."""
+    """Evaluate the candidates and the standard leg on the held-out episodes (module docs);
+    ``first`` skips that many episodes of the validation stream (a confirmation set that the
+    selection never saw)."""
     n = spec.validation.episodes if episodes is None else episodes
-    seeds = validation_seeds(spec, n)
+    seeds = validation_seeds(spec, n, first)
     standard = Candidate(design_from_tip(spec.robot.standard_tip), "standard")
     everyone = [*candidates, standard]
     results = backend.evaluate([c.design for c in everyone], [seeds] * len(everyone))

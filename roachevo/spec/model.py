@@ -55,7 +55,11 @@ class Spec(SpecModel):
     path: Path = Field(default_factory=StraightPath, description="Path drawn on the floor.")
     episode: EpisodeSpec = Field(default_factory=EpisodeSpec, description="One evaluation.")
     conditions: Conditions = Field(
-        default_factory=Conditions, description="What varies between episodes (none: nothing)."
+        default_factory=Conditions,
+        description=(
+            "What varies between episodes: each entry a number, a {min, max} range or a list "
+            "to choose from, drawn per episode from its seed (none set: nothing varies)."
+        ),
     )
     metrics: MetricsSpec = Field(default_factory=MetricsSpec, description="How metrics measure.")
     controller: Controller = Field(default_factory=PurePursuit, description="Path follower.")
