@@ -147,6 +147,5 @@ def test_variation_study_validates_every_run_on_the_same_held_out_episodes(tmp_p
     for entry in (nominal, robust):
         assert len(entry["failures_top_k"]) == 2
         assert set(entry["search_best"]["vs_standard"]) >= {"difference", "ci", "p", "verdict"}
-        assert entry["confirm_search_best"]["search_objective"] == (
-            entry["search_best"]["search_objective"]
-        )
+        confirmed, searched = entry["confirm_search_best"], entry["search_best"]
+        assert confirmed["search_objective"] == searched["search_objective"]
