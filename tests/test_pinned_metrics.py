@@ -36,6 +36,7 @@ def scenario(name: str, *overrides: str) -> Scenario:
 # deterministic on one machine; another CPU or MuJoCo build may differ in the last digits,
 # and on hills so may any change to the hill map (sim/arenas.py), however small: the walk
 # there is chaotic. Regenerate with the standard leg, seed 0 (docs/metrics.md, version 2).
+PINNED_WITH = "4.0.1"  # the MuJoCo they were measured with; CI installs it (.ci/constraints.txt)
 PINNED: dict[str, dict[str, float]] = {
     "flat-straight": {
         "deviation": 0.17337770057088442,
@@ -87,6 +88,10 @@ def test_pins_are_of_this_metrics_version() -> None:
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_standard_leg_metrics_are_pinned(name: str) -> None:
+    assert mujoco.__version__ == PINNED_WITH, (
+        f"the pins were measured with MuJoCo {PINNED_WITH}, this is {mujoco.__version__}: "
+        "install .ci/constraints.txt, or re-pin deliberately (with a CHANGELOG line)"
+    )
     sc = scenario(name)
     assert sc.position == "com"  # the default
     result = run_episode(sc, design_from_source(sc.spec, "standard"), 0)

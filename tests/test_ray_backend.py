@@ -86,10 +86,24 @@ def cluster() -> Iterator[dict[str, str]]:
     try:
         out, _ = head.communicate(timeout=120)
         assert head.returncode == 0, out.decode(errors="replace")
+        _wait_for_port(client_port)  # `ray start` returns before its client server listens
         yield {"gcs": f"127.0.0.1:{port}", "client": f"ray://127.0.0.1:{client_port}"}
     finally:
         _kill_group(head.pid)
         shutil.rmtree(temp_dir, ignore_errors=True)
+
+
+def _wait_for_port(port: int, timeout: float = 60.0) -> None:
+    """Block until something accepts TCP connections on 127.0.0.1:``port``."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=1.0):
+                return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
 
 
 def _kill_group(pgid: int) -> None:
