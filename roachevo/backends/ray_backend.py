@@ -41,6 +41,9 @@ from roachevo.spec.model import Spec
 CONNECT_TIMEOUT_S = 5.0  # TCP reachability check of the cluster's address [s]
 STARTUP_TIMEOUT_S = 120.0  # all actors must be up by then (CPUs free on the cluster) [s]
 TASK_RETRIES = 2  # re-runs of an evaluation whose worker process died
+# Ray Client (ray://) tries: its server sometimes fails a fresh client's first init with an
+# empty "Initialization failure from server" (seen with Ray 2.61 on a just-started cluster)
+CONNECT_ATTEMPTS = 3
 IN_FLIGHT = 2  # evaluations queued per actor: hides the round trip behind the running one
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "MUJOCO_GL": "egl"}  # workers simulate, never render
 RAY_LOGGING = logging.ERROR  # Ray's INFO/WARNING start-up chatter stays off the terminal
@@ -179,12 +182,18 @@ def _connect(address: str | None, workers: int | None) -> None:
         )
         return
     _check_reachable(address)
-    try:
-        with warnings.catch_warnings():  # Ray Client warns, then raises what we report
-            warnings.simplefilter("ignore", UserWarning)
-            ray.init(address=address, logging_level=RAY_LOGGING, log_to_driver=False)
-    except ConnectionError as exc:
-        raise RuntimeError(f"evaluation.address {address!r}: {_connection_hint(exc)}") from None
+    for attempt in range(CONNECT_ATTEMPTS):
+        try:
+            with warnings.catch_warnings():  # Ray Client warns, then raises what we report
+                warnings.simplefilter("ignore", UserWarning)
+                ray.init(address=address, logging_level=RAY_LOGGING, log_to_driver=False)
+            return
+        except ConnectionError as exc:
+            ray.shutdown()  # a failed ray.init leaves this process half-connected
+            transient = address.startswith("ray://") and "Initialization failure" in str(exc)
+            if not transient or attempt == CONNECT_ATTEMPTS - 1:
+                hint = _connection_hint(exc)
+                raise RuntimeError(f"evaluation.address {address!r}: {hint}") from None
 
 
 def _notices_on_stderr() -> None:
