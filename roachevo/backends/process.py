@@ -3,6 +3,11 @@
 Workers start with ``OMP_NUM_THREADS=1``, ignore Ctrl-C (the main process handles it and shuts
 the pool down) and build the scenario once from the spec's JSON. Designs are sent in order and
 results gathered in order, so the outcome equals the serial backend's, bitwise.
+
+A worker never outlives the process that started it: a daemon thread polls the worker's parent
+every :data:`WATCH_INTERVAL_S` and ends the worker once it has been reparented (the main process
+was SIGKILLed or SIGTERMed without shutting the pool down). The multiprocessing resource
+tracker then exits by itself, its last client gone.
 """
 
 from __future__ import annotations
@@ -10,6 +15,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
+import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -22,12 +29,21 @@ from roachevo.spec.model import Spec
 
 _SCENARIO: Scenario | None = None
 MAX_RETRIES = 2
+WATCH_INTERVAL_S = 0.5  # how often a worker checks that its parent is still alive [s]
 
 
-def _init_worker(spec_json: str) -> None:
+def _init_worker(spec_json: str, parent: int) -> None:
     global _SCENARIO
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     _SCENARIO = Scenario.from_spec(Spec.model_validate_json(spec_json))
+
+
+def _watch_parent(parent: int) -> None:
+    """End this worker as soon as ``parent`` is no longer its parent (it died)."""
+    while os.getppid() == parent:
+        time.sleep(WATCH_INTERVAL_S)
+    os._exit(1)
 
 
 def _work(design: Design, seed: int) -> EpisodeResult:
@@ -53,7 +69,7 @@ class ProcessBackend(Backend):
                 max_workers=self.workers,
                 mp_context=multiprocessing.get_context("spawn"),
                 initializer=_init_worker,
-                initargs=(self._spec_json,),
+                initargs=(self._spec_json, os.getpid()),
             )
         return self._pool
 

@@ -177,11 +177,9 @@ def _objective_line(label: str, stats: dict[str, Any], aggregate: str) -> str:
 def _paired_line(label: str, vs: dict[str, Any]) -> str:
     if vs["verdict"] == "not tested":
         return f"{label} - standard: not tested ({vs['pairs']} paired episode(s); 2 are needed)"
-    words = {
-        "better": "better than the standard leg",
-        "worse": "worse than the standard leg",
-        "within noise": "within noise of the standard leg",
-    }[vs["verdict"]]
+    from roachevo.report.validation_table import VERDICT_WORDS
+
+    words = VERDICT_WORDS[vs["verdict"]]
     low, high = vs["ci"]
     return (
         f"{label} - standard: {vs['difference']:+.4g} (95 % CI {low:+.4g} to {high:+.4g}), "

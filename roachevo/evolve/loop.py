@@ -132,11 +132,11 @@ class Evolution:
         seeds = [self._seeds(g, i, c) for c in range(len(designs))]
         extra: list[tuple[str, Any, list[int]]] = []
         if i == 0:
-            iters = 0 if self.spec.common_conditions else self.spec.optimiser.iterations
-            extra.append(("standard", self.standard, self._seeds(g, iters, 0)))
+            iters = self.spec.optimiser.iterations
+            standard_i, initial_i = (0, 0) if self.spec.common_conditions else (iters, iters + 1)
+            extra.append(("standard", self.standard, self._seeds(g, standard_i, 0)))
             if g == 0:
-                initial_iteration = 0 if self.spec.common_conditions else iters + 1
-                extra.append(("initial", self.initial, self._seeds(g, initial_iteration, 0)))
+                extra.append(("initial", self.initial, self._seeds(g, initial_i, 0)))
         results = self.backend.evaluate(
             designs + [d for _, d, _ in extra], seeds + [s for _, _, s in extra]
         )

@@ -8,6 +8,13 @@ from rich.table import Table
 
 from roachevo.report.tables import fmt
 
+VERDICT_WORDS = {
+    "better": "better than the standard leg",
+    "worse": "worse than the standard leg",
+    "within noise": "within noise of the standard leg",
+}
+"""A paired difference's verdict (``roachevo.evolve.validation.paired_difference``) in words."""
+
 
 def design_label(entry: dict[str, Any], rank: int) -> str:
     """``#k g<generation>`` for a search design, or ``standard``."""
@@ -69,11 +76,7 @@ def validation_sentence(validation: dict[str, Any]) -> str:
             f"{fmt(validation['designs'][-1]['objective'])} on {n} held-out episode(s); "
             f"not tested ({why})"
         )
-    words = {
-        "better": "better than the standard leg",
-        "worse": "worse than the standard leg",
-        "within noise": "within noise of the standard leg",
-    }[verdict]
+    words = VERDICT_WORDS[verdict]
     return (
         f"validated best is {words}: difference {vs['difference']:+.4g} "
         f"(95 % CI{_ci(vs['ci'])}, paired t-test p = {vs['p']:.2g}, {vs['pairs']} paired "

@@ -25,7 +25,7 @@ from roachevo.evolve.events import (
     ValidationStarted,
 )
 from roachevo.evolve.loop import Evolution
-from roachevo.evolve.validation import distinct_best, validate
+from roachevo.evolve.validation import distinct_best, validate, validation_seeds
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
 from roachevo.spec.model import Spec
@@ -208,8 +208,7 @@ def run_validation(
     rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
     candidates = distinct_best(rows, k)
     if bus is not None:
-        shown = n if spec.episodes_vary else min(n, 1)
-        bus.emit(ValidationStarted(len(candidates) + 1, shown))
+        bus.emit(ValidationStarted(len(candidates) + 1, len(validation_seeds(spec, n))))
     result = validate(spec, backend, candidates, n)
     result.update(result_versions(None))
     result["search_evaluations"] = len(rows)

@@ -150,8 +150,9 @@ def _hills(params: TerrainParams) -> FloatArray:
 
     ``z(x, y) = sum_i cos(k_i (cos a_i x + sin a_i y) + p_i)``, evaluated separably as
     ``cos(u) cos(v) - sin(u) sin(v)`` with ``u = k_i cos a_i x`` and ``v = k_i sin a_i y + p_i``:
-    two (n x 16) @ (16 x n) products instead of 16 n^2 cosines (~0.3 ms instead of ~6 ms for
-    the default 161 x 161 grid, which matters when every episode meets a new hill map).
+    two (n x 16) @ (16 x n) products instead of 16 n^2 cosines (0.5-0.6 ms instead of about
+    6 ms for the default 161 x 161 grid, measured once by hand with ``timeit``; it matters
+    when every episode meets a new hill map).
     """
     rng = np.random.default_rng(params.seed)
     n = round(params.size / params.resolution) + 1

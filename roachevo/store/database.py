@@ -38,7 +38,7 @@ import hashlib
 import json
 import math
 import sqlite3
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -336,30 +336,28 @@ class Database:
 
     def add_evaluations(self, rows: Iterable[EvaluationRow]) -> None:
         """Insert evaluation rows in one transaction; a duplicate key stores none of them."""
-        sql = _insert("evaluations", _EVAL_COLUMNS)
-        with self.transaction() as conn:
-            for row in rows:
-                try:
-                    conn.execute(sql, _params(row, _EVAL_COLUMNS))
-                except sqlite3.IntegrityError:
-                    raise StoreError(
-                        f"{self.path}: evaluation (generation {row.generation}, iteration "
-                        f"{row.iteration}, candidate {row.candidate}, role {row.role!r}) is "
-                        "already stored; nothing of this batch was written"
-                    ) from None
+        self._insert_all("evaluations", _EVAL_COLUMNS, rows, _evaluation_key)
 
     def add_episodes(self, rows: Iterable[EpisodeRow]) -> None:
         """Insert episode rows in one transaction; a duplicate key stores none of them."""
-        sql = _insert("episodes", _EPISODE_COLUMNS)
+        self._insert_all("episodes", _EPISODE_COLUMNS, rows, _episode_key)
+
+    def _insert_all(
+        self,
+        table: str,
+        columns: list[str],
+        rows: Iterable[EvaluationRow | EpisodeRow],
+        key: Callable[[Any], str],
+    ) -> None:
+        sql = _insert(table, columns)
         with self.transaction() as conn:
             for row in rows:
                 try:
-                    conn.execute(sql, _params(row, _EPISODE_COLUMNS))
+                    conn.execute(sql, _params(row, columns))
                 except sqlite3.IntegrityError:
                     raise StoreError(
-                        f"{self.path}: episode {row.episode} of (generation {row.generation}, "
-                        f"iteration {row.iteration}, candidate {row.candidate}, role "
-                        f"{row.role!r}) is already stored; nothing of this batch was written"
+                        f"{self.path}: {key(row)} is already stored; nothing of this batch "
+                        "was written"
                     ) from None
 
     def episodes(self, generation: int | None = None, role: str | None = None) -> list[EpisodeRow]:
@@ -447,6 +445,20 @@ class Database:
 def open_readonly(path: str | Path) -> Database:
     """Open for reading only (``mode=ro``): safe while another process writes."""
     return Database._connect(Path(path), "ro", readonly=True)._checked()
+
+
+def _evaluation_key(row: EvaluationRow) -> str:
+    return (
+        f"evaluation (generation {row.generation}, iteration {row.iteration}, candidate "
+        f"{row.candidate}, role {row.role!r})"
+    )
+
+
+def _episode_key(row: EpisodeRow) -> str:
+    return (
+        f"episode {row.episode} of (generation {row.generation}, iteration {row.iteration}, "
+        f"candidate {row.candidate}, role {row.role!r})"
+    )
 
 
 def _filters(generation: int | None, role: str | None) -> tuple[str, tuple[Any, ...]]:
