@@ -18,6 +18,8 @@ INITIAL = 3  # (INITIAL,)
 RESAMPLE = 4  # (RESAMPLE, generation, iteration)
 STANDALONE = 5  # (STANDALONE, episode): `roachevo evaluate`
 VALIDATION = 6  # (VALIDATION, episode): held-out validation, disjoint from the search's
+REFERENCE = 7  # (REFERENCE, episode) under root 0: a front's default reference point
+SCALARISATION = 8  # (SCALARISATION, generation): ParEGO weights of a pareto objective
 
 SEED_SCHEME = 2
 """Version of how a run's episode seeds are derived, stored in every run's manifest.
@@ -28,7 +30,9 @@ SEED_SCHEME = 2
 the seed) and start-pose noise (spawn key 1); under common random numbers
 (``evaluation.common_conditions``) every candidate of an iteration uses candidate 0's seeds
 ``(EVALUATION, g, i, 0, e)``, and the standard and initial designs those of iteration 0;
-without them the seeds are scheme 1's. Validation episodes use ``(VALIDATION, e)``."""
+without them the seeds are scheme 1's. Validation episodes use ``(VALIDATION, e)``.
+The streams added since (REFERENCE, SCALARISATION) draw nothing that existed before them, so
+they leave scheme 2's numbers as they were."""
 
 
 def derive_seed(root: int, *path: int) -> int:

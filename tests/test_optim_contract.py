@@ -27,6 +27,22 @@ SPEC_KINDS = {get_args(m.model_fields["kind"].annotation)[0] for m in MODELS}
 ADAPTER: TypeAdapter[Any] = TypeAdapter(run_spec.Optimiser)
 
 
+def space_of(kind: str) -> SearchSpace:
+    """The test space; a multi-objective optimiser gets two objectives."""
+    return SearchSpace(4, (3, 3), 2) if registered()[kind].multi_objective else SPACE
+
+
+def tell(opt: Optimiser, genomes: list[Genome], values: list[float]) -> None:
+    """Tell ``values``; a multi-objective optimiser also gets the vectors (value, value / 2 +
+    distance of the first gene to 0.7), a genuine two-objective problem."""
+    if not opt.multi_objective:
+        opt.tell(genomes, values)
+        return
+    pairs = zip(genomes, values, strict=True)
+    second = [v / 2 + abs(float(reflect(g.cont)[0]) - 0.7) for g, v in pairs]
+    opt.tell(genomes, values, list(zip(values, second, strict=True)))
+
+
 def options(kind: str, population: int = 6, iterations: int = 3) -> Any:
     """The spec's options of ``kind``: defaults except the budget."""
     return ADAPTER.validate_python(
@@ -70,14 +86,14 @@ class Driver:
             self.asked = opt.ask()
             self.log.append([g.to_list() for g in self.asked])
         else:
-            opt.tell(self.asked, [self.objective(g) for g in self.asked])
+            tell(opt, self.asked, [self.objective(g) for g in self.asked])
             genome, value = opt.best()
             self.log.append([genome.to_list(), value])
 
 
 def play(kind: str, seed: int, generations: int = 2, **budget: int) -> list[Any]:
     opts = options(kind, **budget)
-    opt, driver = create(SPACE, opts, seed), Driver()
+    opt, driver = create(space_of(kind), opts, seed), Driver()
     for call in calls(generations, opts.iterations):
         driver.step(opt, call)
     return driver.log
@@ -88,12 +104,12 @@ def test_every_spec_kind_is_registered() -> None:
     assert len(KINDS) >= 6
     for kind in KINDS:
         assert registered()[kind].kind == kind
-        assert type(create(SPACE, options(kind), 0)).kind == kind
+        assert type(create(space_of(kind), options(kind), 0)).kind == kind
 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_ask_returns_population_valid_genomes(kind: str) -> None:
-    opt = create(SPACE, options(kind, population=7), 0)
+    opt = create(space_of(kind), options(kind, population=7), 0)
     opt.start(CANDIDATE)
     for _ in range(3):
         genomes = opt.ask()
@@ -103,27 +119,30 @@ def test_ask_returns_population_valid_genomes(kind: str) -> None:
             assert len(g.cat) == len(SPACE.cat_sizes)
             pairs = zip(g.cat, SPACE.cat_sizes, strict=True)
             assert all(isinstance(i, int) and 0 <= i < n for i, n in pairs)
-        opt.tell(genomes, [objective(g) for g in genomes])
+        tell(opt, genomes, [objective(g) for g in genomes])
     genome, value = opt.best()
     assert value == objective(genome)
 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_misuse_raises(kind: str) -> None:
-    opt = create(SPACE, options(kind), 0)
+    opt = create(space_of(kind), options(kind), 0)
     opt.start(CANDIDATE)
     genomes = opt.ask()
     with pytest.raises(RuntimeError):
         opt.ask()
     other = [Genome(g.cont + 0.01, g.cat) for g in genomes]
     with pytest.raises(RuntimeError):
-        opt.tell(other, [1.0] * len(other))
+        tell(opt, other, [1.0] * len(other))
     with pytest.raises(RuntimeError):
-        opt.tell(genomes[:-1], [1.0] * (len(genomes) - 1))
+        tell(opt, genomes[:-1], [1.0] * (len(genomes) - 1))
     with pytest.raises(ValueError):
-        opt.tell(genomes, [1.0])
+        tell(opt, genomes, [1.0])
     with pytest.raises(RuntimeError):
-        create(SPACE, options(kind), 0).ask()  # before start()
+        create(space_of(kind), options(kind), 0).ask()  # before start()
+    if opt.multi_objective:
+        with pytest.raises(ValueError, match="needs vectors"):
+            opt.tell(genomes, [1.0] * len(genomes))
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -142,16 +161,16 @@ def test_state_round_trip_through_a_file(kind: str, cut: int, tmp_path: Path) ->
     opts = options(kind)
     schedule = list(calls(2, opts.iterations))
     reference = Driver(failing)
-    opt = create(SPACE, opts, 5)
+    opt = create(space_of(kind), opts, 5)
     for call in schedule:
         reference.step(opt, call)
 
     resumed = Driver(failing)
-    opt = create(SPACE, opts, 5)
+    opt = create(space_of(kind), opts, 5)
     for call in schedule[:cut]:
         resumed.step(opt, call)
     torch.save(opt.state_dict(), tmp_path / "state.pt")
-    opt = create(SPACE, opts, 99)  # a different seed: everything must come from the state
+    opt = create(space_of(kind), opts, 99)  # another seed: everything must come from the state
     opt.load_state_dict(torch.load(tmp_path / "state.pt", weights_only=True))
     for call in schedule[cut:]:
         resumed.step(opt, call)
@@ -160,15 +179,15 @@ def test_state_round_trip_through_a_file(kind: str, cut: int, tmp_path: Path) ->
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_failed_evaluations_rank_last(kind: str) -> None:
-    opt = create(SPACE, options(kind, population=6), 1)
+    opt = create(space_of(kind), options(kind, population=6), 1)
     opt.start(CANDIDATE)
     genomes = opt.ask()
-    opt.tell(genomes, [math.inf] * len(genomes))  # all failed: still a valid state
+    tell(opt, genomes, [math.inf] * len(genomes))  # all failed: still a valid state
     assert opt.best()[1] == math.inf
     for _ in range(2):
         genomes = opt.ask()
         values = [math.inf if i % 2 else objective(g) for i, g in enumerate(genomes)]
-        opt.tell(genomes, values)
+        tell(opt, genomes, values)
         assert all(np.isfinite(g.cont).all() for g in genomes)
     genome, value = opt.best()
     assert math.isfinite(value) and value == objective(genome)
@@ -176,14 +195,14 @@ def test_failed_evaluations_rank_last(kind: str) -> None:
 
 def best_after(kind: str, seed: int) -> tuple[float, list[float]]:
     """Algorithm 2, 3 generations of 4 x 8 evaluations; the best value and every value."""
-    opt, values = create(SPACE, options(kind, population=8, iterations=4), seed), []
+    opt, values = create(space_of(kind), options(kind, population=8, iterations=4), seed), []
     candidate = CANDIDATE
     for _ in range(3):
         opt.start(candidate)
         for _ in range(4):
             genomes = opt.ask()
             told = [objective(g) for g in genomes]
-            opt.tell(genomes, told)
+            tell(opt, genomes, told)
             values += told
         candidate, best = opt.best()
     return best, values
@@ -214,12 +233,12 @@ def test_no_global_random_state_is_used(kind: str) -> None:
 
 @pytest.mark.parametrize("kind", ["hill_climb", "genetic"])
 def test_elitist_methods_never_end_worse_than_the_candidate(kind: str) -> None:
-    opt = create(SPACE, options(kind), 0)
+    opt = create(space_of(kind), options(kind), 0)
     candidate = Genome(TARGET + 0.01, TARGET_CAT)  # nearly optimal: neighbours are worse
     opt.start(candidate)
     for _ in range(3):
         genomes = opt.ask()
-        opt.tell(genomes, [objective(g) for g in genomes])
+        tell(opt, genomes, [objective(g) for g in genomes])
     assert opt.best()[1] <= objective(candidate)
 
 
@@ -230,7 +249,7 @@ def test_cmaes_state_is_a_replayable_history() -> None:
     opt.start(CANDIDATE)
     for _ in range(2):
         genomes = opt.ask()
-        opt.tell(genomes, [objective(g) for g in genomes])
+        tell(opt, genomes, [objective(g) for g in genomes])
     state = opt.state_dict()["algorithm"]
     assert set(state) == {"x0", "es_seed", "asked", "told", "sampler"}
     state["asked"][1][0][0] += 1e-3  # a history that the seed cannot reproduce

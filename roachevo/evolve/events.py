@@ -54,6 +54,8 @@ class GenerationFinished:
     failures: int
     wall_time: float
     snapshot: dict[str, Any] = field(repr=False)
+    front: list[dict[str, Any]] | None = field(default=None, repr=False)  # pareto runs
+    hypervolume: float | None = None  # of ``front``, normalised [-]
 
 
 @dataclass(frozen=True)

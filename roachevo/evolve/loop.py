@@ -15,6 +15,16 @@ so every comparison the optimiser makes within an iteration is paired. Mutation 
 So a run is a pure function of its spec, whatever the backend, and resuming from a snapshot
 taken after generation g continues exactly as the uninterrupted run.
 
+``evolution.restart``: under ``per_generation`` (Algorithm 2) the optimiser restarts at every
+generation's candidate and the generation's best is mutated into the next one; under ``never``
+it starts once, at the initial design, and a generation is only a bookkeeping unit of
+``population x iterations`` evaluations: no restart, no mutation.
+
+A pareto objective (``roachevo.evolve.front``): a multi-objective optimiser is told each
+design's normalised metric vector; any other optimiser is told the generation's Chebyshev
+scores, which also pick the generation's best. The front archive is updated after every
+generation and travels in the snapshot.
+
 Infeasible designs: under ``reject`` an infeasible asked design is never simulated (its
 evaluation fails with the reason and scores ``inf`` for the optimiser); the loop's own draws
 (a random initial design, each mutation) are resampled until feasible.
@@ -36,13 +46,15 @@ from roachevo.evolve.events import (
     GenerationStarted,
     RunStarted,
 )
+from roachevo.evolve.front import FrontArchive, generation_weights, normalised, scores
 from roachevo.optim import create
 from roachevo.optim.base import Optimiser, SearchSpace
 from roachevo.seeding import EVALUATION, MUTATION, OPTIMISER, derive_seed, rng_for
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.model import Spec
+from roachevo.spec.search import ParetoObjective
 
-SNAPSHOT_VERSION = 1
+SNAPSHOT_VERSION = 2  # 2: "started" and "front"; a version-1 snapshot restores as started, no front
 
 
 class Evolution:
@@ -53,7 +65,10 @@ class Evolution:
         self.backend = backend
         self.bus = bus or EventBus()
         self.space = DesignSpace(spec.design_space)
-        search = SearchSpace(self.space.n_cont, self.space.cat_sizes)
+        objective = spec.objective
+        self.pareto = objective if isinstance(objective, ParetoObjective) else None
+        k = len(self.pareto.metrics) if self.pareto else 1
+        search = SearchSpace(self.space.n_cont, self.space.cat_sizes, k)
         self.optimiser: Optimiser = create(
             search, spec.optimiser, derive_seed(spec.seed, OPTIMISER)
         )
@@ -61,7 +76,9 @@ class Evolution:
         self.initial = initial_design(spec)
         self.candidate = self.space.encode(self.initial)
         self.generation = 0
+        self.started = False
         self.best_so_far: dict[str, Any] | None = None
+        self.front = FrontArchive(self.pareto) if self.pareto else None
 
     # -- resuming ------------------------------------------------------------------------------
     def snapshot(self) -> dict[str, Any]:
@@ -72,16 +89,21 @@ class Evolution:
             "candidate": self.candidate.to_list(),
             "optimiser": self.optimiser.state_dict(),
             "best_so_far": self.best_so_far,
+            "started": self.started,
+            "front": None if self.front is None else self.front.state(),
         }
 
     def restore(self, snapshot: dict[str, Any]) -> None:
         """Continue from a :meth:`snapshot`."""
-        if snapshot.get("version") != SNAPSHOT_VERSION:
+        if snapshot.get("version") not in (1, SNAPSHOT_VERSION):
             raise ValueError(f"unknown loop snapshot version {snapshot.get('version')!r}")
         self.generation = int(snapshot["generation"])
         self.candidate = Genome.from_list(snapshot["candidate"], self.space.n_cont)
         self.optimiser.load_state_dict(snapshot["optimiser"])
         self.best_so_far = snapshot["best_so_far"]
+        self.started = bool(snapshot.get("started", self.generation > 0))
+        if self.front is not None:
+            self.front.load(snapshot.get("front") or [])
 
     # -- the loop --------------------------------------------------------------------------------
     def run(self, generations: int | None = None) -> None:
@@ -97,17 +119,26 @@ class Evolution:
         start = time.perf_counter()
         candidate = self.space.decode(self.candidate)
         self.bus.emit(GenerationStarted(g, candidate))
-        self.optimiser.start(self.candidate)
-        told: list[tuple[Genome, Evaluation]] = []
+        restart = self.spec.evolution.restart != "never"
+        if restart or not self.started:
+            self.optimiser.start(self.candidate)
+            self.started = True
+        told: list[tuple[Genome, Evaluation, float]] = []
+        entries = []
         references: dict[str, Evaluation] = {}
         for i in range(self.spec.optimiser.iterations):
             genomes = self.optimiser.ask()
             results = self._evaluate_iteration(g, i, genomes, references)
-            self.optimiser.tell(genomes, [r.objective for r in results])
-            told += zip(genomes, results, strict=True)
-        best_genome, best = min(told, key=lambda pair: pair[1].objective)
+            values = self._tell(g, genomes, results)
+            told += zip(genomes, results, values, strict=True)
+            pairs = enumerate(zip(genomes, results, strict=True))
+            entries += [(g, i, c, x, r) for c, (x, r) in pairs]
+        best_genome, best, _ = min(told, key=lambda entry: entry[2])
         self._update_best(best, best_genome, g)
-        self.candidate = self._mutate(best_genome if best.ok else self.candidate, g)
+        if restart:
+            self.candidate = self._mutate(best_genome if best.ok else self.candidate, g)
+        if self.front is not None:
+            self.front.update(entries)
         self.generation = g + 1
         self.bus.emit(
             GenerationFinished(
@@ -118,11 +149,28 @@ class Evolution:
                 standard=references["standard"],
                 next_candidate=self.space.decode(self.candidate),
                 evaluations=len(told),
-                failures=sum(not r.ok for _, r in told),
+                failures=sum(not r.ok for _, r, _ in told),
                 wall_time=time.perf_counter() - start,
                 snapshot=self.snapshot(),
+                front=None if self.front is None else self.front.state(),
+                hypervolume=None if self.front is None else self.front.hypervolume,
             )
         )
+
+    def _tell(self, g: int, genomes: list[Genome], results: list[Evaluation]) -> list[float]:
+        """Tell the optimiser; return the scores that rank this generation's designs."""
+        objectives = [r.objective for r in results]
+        if self.pareto is None:
+            self.optimiser.tell(genomes, objectives)
+            return objectives
+        vectors = [normalised(self.pareto, r.metrics) for r in results]
+        if self.optimiser.multi_objective:
+            self.optimiser.tell(genomes, objectives, vectors)
+            return objectives
+        weights = generation_weights(self.spec.seed, g, len(self.pareto.metrics))
+        chebyshev = scores(self.pareto, weights, results)
+        self.optimiser.tell(genomes, chebyshev, vectors)
+        return chebyshev
 
     def _evaluate_iteration(
         self, g: int, i: int, genomes: list[Genome], references: dict[str, Evaluation]

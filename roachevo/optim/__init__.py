@@ -1,7 +1,9 @@
 """Ask/tell optimisers over genomes, loaded on demand by kind.
 
 Kinds: ``reinforce`` (report 3.5), ``actor_critic`` (3.6), ``hill_climb`` (the report's
-baseline), ``genetic`` (Algorithm 1), ``cmaes`` (the ``cma`` library), ``random`` (the floor).
+baseline), ``genetic`` (Algorithm 1), ``cmaes`` (the ``cma`` library),
+``random`` (the floor), and Optuna's ``tpe``, ``gp`` (one objective), ``nsga2`` and ``motpe``
+(fronts).
 A kind's module is imported the first time it is asked for, so a hill-climbing run never
 pays for importing torch (about 1.5 s and 250 MiB) and only CMA-ES imports ``cma``.
 """
@@ -21,6 +23,10 @@ MODULES = {
     "genetic": "roachevo.optim.genetic",
     "cmaes": "roachevo.optim.cmaes",
     "random": "roachevo.optim.random_search",
+    "tpe": "roachevo.optim.optuna_samplers",
+    "gp": "roachevo.optim.optuna_samplers",
+    "nsga2": "roachevo.optim.optuna_samplers",
+    "motpe": "roachevo.optim.optuna_samplers",
 }
 _CLASSES = {
     "Reinforce": "reinforce",
@@ -29,6 +35,10 @@ _CLASSES = {
     "Genetic": "genetic",
     "Cmaes": "cmaes",
     "RandomSearch": "random",
+    "Tpe": "tpe",
+    "Gp": "gp",
+    "Nsga2": "nsga2",
+    "Motpe": "motpe",
 }
 
 

@@ -11,6 +11,15 @@ Call order, once per generation of the outer loop (Algorithm 2 of the report)::
         opt.tell(genomes, objectives) # the same genomes, one objective each (math.inf = failed)
     best, value = opt.best()          # best genome told since start()
 
+With ``evolution.restart: never`` the loop calls ``start`` once, before the first generation,
+and then only ask/tell for the whole budget.
+
+Fronts: with ``SearchSpace.n_objectives = k > 1`` the loop also passes ``vectors`` to
+``tell``, one k-vector per genome (each objective normalised by its reference, minimised,
+``math.inf`` = failed). An optimiser with ``multi_objective = True`` learns from the vectors
+(:meth:`Optimiser._tell_front`); every other one from the scalar ``objectives`` alone (the loop
+scalarises the vectors for it). ``best()`` always ranks by the scalar objectives.
+
 ``state_dict()`` may be called between any two calls; ``load_state_dict(opt.state_dict())`` on
 a freshly constructed optimiser with the same arguments must make it continue exactly as the
 original would (same asks, same bests). State dicts hold only JSON-compatible values, numpy
@@ -36,12 +45,14 @@ class SearchSpace:
 
     n_cont: int
     cat_sizes: tuple[int, ...]
+    n_objectives: int = 1
 
 
 class Optimiser(ABC):
     """Base class: public methods do the bookkeeping, ``_ask``/``_tell`` hold the algorithm."""
 
     kind: str = ""
+    multi_objective: bool = False
 
     def __init__(self, space: SearchSpace, options: Any, seed: int):
         self.space = space
@@ -67,18 +78,41 @@ class Optimiser(ABC):
         self._pending = genomes
         return genomes
 
-    def tell(self, genomes: Sequence[Genome], objectives: Sequence[float]) -> None:
-        """Report the objectives (lower is better; ``math.inf`` = failed) of the last ask."""
+    def tell(
+        self,
+        genomes: Sequence[Genome],
+        objectives: Sequence[float],
+        vectors: Sequence[Sequence[float]] | None = None,
+    ) -> None:
+        """Report the objectives (lower is better; ``math.inf`` = failed) of the last ask, and
+        for a front the objective vectors (required by a ``multi_objective`` optimiser)."""
         if self._pending is None or list(genomes) != self._pending:
             raise RuntimeError("tell() must receive exactly the genomes of the last ask()")
         values = [float(v) if math.isfinite(v) else math.inf for v in objectives]
         if len(values) != len(genomes):
             raise ValueError(f"{len(genomes)} genomes but {len(values)} objectives")
+        fronts = self._vectors(vectors, len(values))
         for genome, value in zip(genomes, values, strict=True):
             if self._best is None or value < self._best[1]:
                 self._best = (genome, value)
         self._pending = None
-        self._tell(list(genomes), values)
+        if self.multi_objective:
+            self._tell_front(list(genomes), fronts)
+        else:
+            self._tell(list(genomes), values)
+
+    def _vectors(
+        self, vectors: Sequence[Sequence[float]] | None, n: int
+    ) -> list[tuple[float, ...]]:
+        if vectors is None:
+            if self.multi_objective:
+                raise ValueError(f"{self.kind} searches a front: tell() needs vectors")
+            return []
+        k = self.space.n_objectives
+        out = [tuple(float(x) if math.isfinite(x) else math.inf for x in v) for v in vectors]
+        if len(out) != n or any(len(v) != k for v in out):
+            raise ValueError(f"tell() needs {n} vectors of {k} objectives")
+        return out
 
     def best(self) -> tuple[Genome, float]:
         """The best genome told since :meth:`start` and its objective."""
@@ -117,6 +151,10 @@ class Optimiser(ABC):
 
     @abstractmethod
     def _tell(self, genomes: list[Genome], objectives: list[float]) -> None: ...
+
+    def _tell_front(self, genomes: list[Genome], vectors: list[tuple[float, ...]]) -> None:
+        """The algorithm's update from objective vectors (``multi_objective`` optimisers)."""
+        raise NotImplementedError(f"{self.kind} does not search fronts")
 
     @abstractmethod
     def _state(self) -> dict[str, Any]: ...

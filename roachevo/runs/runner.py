@@ -26,6 +26,7 @@ from roachevo.evolve.events import (
 )
 from roachevo.evolve.loop import Evolution
 from roachevo.evolve.validation import distinct_best, validate, validation_seeds
+from roachevo.runs.reference import resolve_reference
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
 from roachevo.spec.model import Spec
@@ -148,6 +149,7 @@ def start_run(
     loaded: LoadedSpec, runs_dir: Path, workers: int | None, display: Any, command: list[str]
 ) -> Outcome:
     """Create the run directory and run the spec from generation 0."""
+    loaded = resolve_reference(loaded)
     with make_backend(loaded.spec, workers) as backend:
         return _start(loaded, runs_dir, backend, display, command)
 
@@ -174,6 +176,7 @@ def start_study(
     differ only in ``seed`` and ``name``, so the workers' scenario is the same for all.
     """
     outcomes: list[Outcome] = []
+    studies = [resolve_reference(loaded) for loaded in studies]
     with make_backend(studies[0].spec, workers) as backend:
         for loaded in studies:
             path = runs_dir / loaded.spec.name

@@ -50,6 +50,7 @@ from roachevo.sim.walker import (
 from roachevo.spec import world
 from roachevo.spec.conditions import Conditions
 from roachevo.spec.model import Spec
+from roachevo.spec.search import objective_terms
 
 CHECK_EVERY = 10  # control steps between stability checks (~5 us each)
 
@@ -86,7 +87,7 @@ class Scenario:
             steps=spec.episode.steps,
             control_timestep=spec.episode.control_timestep,
             substeps=spec.episode.substeps,
-            objective_terms=tuple((t.metric, t.weight) for t in spec.objective.terms),
+            objective_terms=objective_terms(spec.objective),
             min_progress=spec.evaluation.min_progress,
             conditions=spec.conditions,
             position=spec.metrics.position,

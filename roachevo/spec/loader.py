@@ -41,9 +41,25 @@ class LoadedSpec:
         return spec_hash(self.spec)
 
 
+# Fields added later, as (section, key, value): left out of the hash when they hold the value
+# that gives the behaviour from before they existed, so an older spec keeps its hash.
+HASH_NEUTRAL = (
+    ("objective", "kind", "weighted"),
+    ("evolution", "restart", "per_generation"),
+)
+
+
 def spec_hash(spec: Spec) -> str:
-    """Stable hash of a spec: SHA-256 hex of its resolved form as sorted, compact JSON."""
-    return _sha256(spec.model_dump(mode="json"))
+    """Stable hash of a spec: SHA-256 hex of its resolved form as sorted, compact JSON
+    (without the :data:`HASH_NEUTRAL` fields at their neutral values)."""
+    return _sha256(_hashed(spec.model_dump(mode="json")))
+
+
+def _hashed(data: dict[str, Any]) -> dict[str, Any]:
+    for section, key, neutral in HASH_NEUTRAL:
+        if data[section].get(key) == neutral:
+            data[section].pop(key)
+    return data
 
 
 # Fields added after roachevo 0.1, as (section or None, key): absent from 0.1's resolved specs.
@@ -60,7 +76,7 @@ ADDED_AFTER_0_1 = (
 
 def legacy_spec_hash(spec: Spec) -> str:
     """The hash roachevo 0.1 gave this spec: its resolved form without the later fields."""
-    data = spec.model_dump(mode="json")
+    data = _hashed(spec.model_dump(mode="json"))
     for section, key in ADDED_AFTER_0_1:
         (data if section is None else data[section]).pop(key, None)
     return _sha256(data)

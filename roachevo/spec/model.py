@@ -12,6 +12,7 @@ from roachevo.spec.conditions import bounds as condition_bounds
 from roachevo.spec.geometry import body_volume, spoke_volume, tip_volume
 from roachevo.spec.robot import RobotSpec, TipSpec
 from roachevo.spec.run import (
+    RESTART_DEFAULTS,
     EvaluationSpec,
     EvolutionSpec,
     Optimiser,
@@ -19,7 +20,13 @@ from roachevo.spec.run import (
     ReinforceOptions,
     ValidationSpec,
 )
-from roachevo.spec.search import Constraints, DesignSpace, Objective
+from roachevo.spec.search import (
+    Constraints,
+    DesignSpace,
+    Objective,
+    ParetoObjective,
+    WeightedObjective,
+)
 from roachevo.spec.world import (
     Controller,
     EpisodeSpec,
@@ -65,7 +72,10 @@ class Spec(SpecModel):
     controller: Controller = Field(default_factory=PurePursuit, description="Path follower.")
     design_space: DesignSpace = Field(default_factory=DesignSpace, description="Search space.")
     constraints: Constraints = Field(default_factory=Constraints, description="Feasibility.")
-    objective: Objective = Field(default_factory=Objective, description="What is minimised.")
+    objective: Objective = Field(
+        default_factory=WeightedObjective,
+        description="What is minimised: a weighted sum, or a Pareto front of 2-3 metrics.",
+    )
     optimiser: Optimiser = Field(
         default_factory=ReinforceOptions, description="Inner optimiser of each generation."
     )
@@ -90,6 +100,19 @@ class Spec(SpecModel):
         flag = self.evaluation.common_conditions
         return self.episodes_vary if flag is None else flag
 
+    @property
+    def pareto(self) -> bool:
+        """Whether the objective is a front of several metrics."""
+        return isinstance(self.objective, ParetoObjective)
+
+    @model_validator(mode="after")
+    def _resolve_restart(self) -> Spec:
+        if self.evolution.restart is None:
+            restart = RESTART_DEFAULTS[self.optimiser.kind]
+            evolution = self.evolution.model_copy(update={"restart": restart})
+            object.__setattr__(self, "evolution", evolution)
+        return self
+
     @model_validator(mode="after")
     def _cross_checks(self, info: ValidationInfo) -> Spec:
         if info.context and info.context.get(DEFER_CROSS_CHECKS):
@@ -109,7 +132,26 @@ def cross_field_problems(spec: Spec) -> list[Problem]:
     problems = _initial_design_problems(spec)
     problems += _satisfiability_problems(spec)
     problems += _condition_problems(spec)
+    problems += _objective_problems(spec)
     return problems
+
+
+MULTI_OBJECTIVE = ("nsga2", "motpe")
+
+
+def _objective_problems(spec: Spec) -> list[Problem]:
+    """Which optimisers can search a front, and how."""
+    kind = spec.optimiser.kind
+    if kind in MULTI_OBJECTIVE and not spec.pareto:
+        message = f"{kind!r} searches a front: set objective.kind 'pareto' (or use 'tpe')"
+        return [(("optimiser", "kind"), message)]
+    if spec.pareto and kind not in MULTI_OBJECTIVE and spec.evolution.restart == "never":
+        message = (
+            f"a pareto objective with {kind!r} draws a new scalarisation per generation, which "
+            "needs restart 'per_generation'; or use nsga2 / motpe"
+        )
+        return [(("evolution", "restart"), message)]
+    return []
 
 
 def spec_warnings(spec: Spec) -> list[str]:

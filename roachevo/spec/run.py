@@ -114,13 +114,56 @@ class RandomOptions(_Budget):
     kind: Literal["random"] = Field("random", description="Optimiser kind.")
 
 
+class _ModelBased(_Budget):
+    n_startup_trials: Annotated[int, Field(ge=0, le=100_000)] = Field(
+        10, description="Random trials before the model proposes (Optuna's default) [-]."
+    )
+
+
+class TpeOptions(_ModelBased):
+    """Optuna's multivariate tree-structured Parzen estimator, one objective."""
+
+    kind: Literal["tpe"] = Field("tpe", description="Optimiser kind.")
+
+
+class GpOptions(_ModelBased):
+    """Optuna's Gaussian-process Bayesian optimisation (log EI), one objective."""
+
+    kind: Literal["gp"] = Field("gp", description="Optimiser kind.")
+
+
+class MotpeOptions(_ModelBased):
+    """Optuna's TPE on several objectives (MOTPE): needs objective.kind 'pareto'."""
+
+    kind: Literal["motpe"] = Field("motpe", description="Optimiser kind.")
+
+
+class Nsga2Options(_Budget):
+    """Optuna's NSGA-II, one of its generations per iteration: needs objective.kind 'pareto'."""
+
+    kind: Literal["nsga2"] = Field("nsga2", description="Optimiser kind.")
+    population: Annotated[int, Field(ge=2, le=100_000)] = Field(
+        16, description="Designs per iteration = NSGA-II's population size (at least 2) [-]."
+    )
+    crossover_prob: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.9, description="Probability that a child is made by crossover [-]."
+    )
+    mutation_prob: Annotated[float, Field(ge=0, le=1)] | None = Field(
+        None, description="Per-gene mutation probability; null = 1 / number of genes [-]."
+    )
+
+
 Optimiser = Annotated[
     ReinforceOptions
     | ActorCriticOptions
     | HillClimbOptions
     | GeneticOptions
     | CmaesOptions
-    | RandomOptions,
+    | RandomOptions
+    | TpeOptions
+    | GpOptions
+    | Nsga2Options
+    | MotpeOptions,
     Field(discriminator="kind"),
 ]
 
@@ -143,6 +186,30 @@ class EvolutionSpec(SpecModel):
         50, description="Generations G [-]."
     )
     mutation: MutationSpec = Field(default_factory=MutationSpec, description="Mutation.")
+    restart: Literal["per_generation", "never"] | None = Field(
+        None,
+        description=(
+            "'per_generation': Algorithm 2, a fresh inner optimiser at each generation's "
+            "candidate, then the mutation; 'never': one optimiser state over the whole budget, "
+            "no outer mutation. null = the optimiser's own default (RESTART_DEFAULTS)."
+        ),
+    )
+
+
+# The report's methods and the baselines that only move locally restart at every generation, as
+# in Algorithm 2; model-based samplers and evolution strategies learn over the whole budget.
+RESTART_DEFAULTS = {
+    "reinforce": "per_generation",
+    "actor_critic": "per_generation",
+    "hill_climb": "per_generation",
+    "genetic": "per_generation",
+    "random": "per_generation",
+    "cmaes": "never",
+    "tpe": "never",
+    "gp": "never",
+    "nsga2": "never",
+    "motpe": "never",
+}
 
 
 class EvaluationSpec(SpecModel):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Discriminator, Field, Tag, field_validator
+from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
 from roachevo.spec.base import PRIMITIVES, IntRange, PositiveRange, Primitive, SpecModel
 from roachevo.spec.robot import TipSpec
@@ -126,9 +126,10 @@ def _thesis_objective() -> list[ObjectiveTerm]:
     ]
 
 
-class Objective(SpecModel):
-    """The minimised objective: a weighted sum of metrics (report: 0.025 CoT + 1.0 Eq. 3.1)."""
+class WeightedObjective(SpecModel):
+    """One minimised number: a weighted sum of metrics (report: 0.025 CoT + 1.0 Eq. 3.1)."""
 
+    kind: Literal["weighted"] = Field("weighted", description="Objective kind.")
     terms: Annotated[list[ObjectiveTerm], Field(min_length=1)] = Field(
         default_factory=_thesis_objective, description="Weighted metrics, summed."
     )
@@ -141,3 +142,74 @@ class Objective(SpecModel):
         if dupes:
             raise ValueError(f"each metric may appear once; repeated: {', '.join(dupes)}")
         return terms
+
+
+class ParetoObjective(SpecModel):
+    """Two or three metrics minimised together: the result is their non-dominated front.
+
+    The hypervolume of a front is measured against ``reference``, a point worse than any design
+    worth keeping. Left out, it is resolved when the run starts as twice the standard leg's
+    metrics on episodes whose seeds do not depend on the run seed (``roachevo.seeding``
+    stream ``REFERENCE``), so every run of a scenario shares it and their hypervolumes compare.
+    The resolved point is written into the run's spec. Each design also gets one summary
+    number, ``objective = mean_i(metric_i / reference_i)`` (0.5 for a design exactly half the
+    reference in every metric), which progress tables show; the front is the result.
+    """
+
+    kind: Literal["pareto"] = Field(description="Objective kind.")
+    metrics: Annotated[list[Metric], Field(min_length=2, max_length=3)] = Field(
+        description="The metrics traded off, each minimised (see docs/metrics.md)."
+    )
+    reference: dict[Metric, Annotated[float, Field(gt=0, le=1e9)]] | None = Field(
+        None,
+        description=(
+            "Hypervolume reference point, one value per metric in its unit; null = twice the "
+            "standard leg's metrics, resolved at run start."
+        ),
+    )
+
+    @field_validator("metrics")
+    @classmethod
+    def _unique(cls, metrics: list[str]) -> list[str]:
+        dupes = sorted({n for n in metrics if metrics.count(n) > 1})
+        if dupes:
+            raise ValueError(f"each metric may appear once; repeated: {', '.join(dupes)}")
+        return metrics
+
+    @model_validator(mode="after")
+    def _reference_matches(self) -> ParetoObjective:
+        if self.reference is not None and set(self.reference) != set(self.metrics):
+            raise ValueError(
+                f"reference needs exactly the metrics {', '.join(self.metrics)}, "
+                f"got {', '.join(sorted(self.reference)) or 'none'}"
+            )
+        return self
+
+    def reference_point(self) -> tuple[float, ...]:
+        """The reference in ``metrics`` order; ValueError when not yet resolved."""
+        if self.reference is None:
+            raise ValueError("the pareto reference point is not resolved yet (run start does)")
+        return tuple(float(self.reference[m]) for m in self.metrics)
+
+
+def _objective_tag(value: Any) -> str:
+    kind = value.get("kind", "weighted") if isinstance(value, dict) else value.kind
+    return kind if kind in ("weighted", "pareto") else "weighted"
+
+
+Objective = Annotated[
+    Annotated[WeightedObjective, Tag("weighted")] | Annotated[ParetoObjective, Tag("pareto")],
+    Discriminator(_objective_tag),
+]
+
+
+def objective_terms(
+    objective: WeightedObjective | ParetoObjective,
+) -> tuple[tuple[str, float], ...]:
+    """(metric, weight) pairs of the scalar objective: the weighted terms, or for a front
+    ``1 / (k reference_i)`` per metric (the summary number of :class:`ParetoObjective`)."""
+    if isinstance(objective, WeightedObjective):
+        return tuple((t.metric, t.weight) for t in objective.terms)
+    point = objective.reference_point()
+    k = len(point)
+    return tuple((m, 1.0 / (k * r)) for m, r in zip(objective.metrics, point, strict=True))

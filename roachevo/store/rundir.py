@@ -51,6 +51,7 @@ DATABASE = "run.sqlite"
 CHECKPOINT = "checkpoint.pt"
 PREVIOUS = "checkpoint.prev.pt"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+PRE_RESTART_OVERRIDE = "evolution.restart=per_generation"
 _READ_ONLY = ("format_version", "name", "spec_hash", "created", "versions", *VERSIONED)
 
 
@@ -173,6 +174,11 @@ class RunDir:
             first = exc.problems[0] if exc.problems else "invalid"
             raise StoreError(f"{self.spec_path}: no longer a valid spec ({first})") from None
         legacy = self.versions()["metrics_version"] == 1
+        if loaded.hash != self.spec_hash and "restart" not in self.spec_text():
+            # made before evolution.restart existed: every generation restarted then
+            loaded = load_text(
+                self.spec_text(), str(self.spec_path), overrides=[PRE_RESTART_OVERRIDE]
+            )
         if loaded.hash != self.spec_hash and not (
             legacy and legacy_spec_hash(loaded.spec) == self.spec_hash
         ):

@@ -1,0 +1,57 @@
+"""The default reference point of a pareto objective: twice the standard leg's metrics.
+
+The standard leg is evaluated on ``evaluation.episodes`` episodes with seeds
+``derive_seed(0, REFERENCE, e)``: they depend on the scenario (terrain, conditions, robot,
+aggregate) but not on the run seed, so every run of one scenario, whatever its seed or
+optimiser, gets the same point and their hypervolumes compare. The resolved point is written
+into the spec the run stores, so a resumed run never recomputes it. It is measured here, in
+this process, before any backend starts: workers are built from the resolved spec.
+"""
+
+from __future__ import annotations
+
+from roachevo.design.genome import design_from_tip
+from roachevo.seeding import REFERENCE, derive_seed
+from roachevo.sim.episode import Scenario
+from roachevo.sim.evaluate import evaluate
+from roachevo.spec.loader import LoadedSpec
+from roachevo.spec.model import Spec
+from roachevo.spec.search import ObjectiveTerm, ParetoObjective, WeightedObjective
+
+REFERENCE_FACTOR = 2.0
+
+
+class ReferenceError(RuntimeError):
+    """The standard leg cannot give a reference point (it fails on this scenario)."""
+
+
+def reference_seeds(spec: Spec) -> list[int]:
+    """The standard leg's episode seeds for the reference point."""
+    return [derive_seed(0, REFERENCE, e) for e in range(spec.evaluation.episodes)]
+
+
+def resolve_reference(loaded: LoadedSpec) -> LoadedSpec:
+    """``loaded`` with its pareto reference filled in (unchanged when set or not pareto)."""
+    objective = loaded.spec.objective
+    if not isinstance(objective, ParetoObjective) or objective.reference is not None:
+        return loaded
+    spec = loaded.spec
+    terms = [ObjectiveTerm(metric=m, weight=1.0) for m in objective.metrics]
+    measuring = spec.model_copy(update={"objective": WeightedObjective(terms=terms)})
+    standard = design_from_tip(spec.robot.standard_tip)
+    (result,) = evaluate([standard], Scenario.from_spec(measuring), [reference_seeds(spec)])
+    if not result.ok:
+        raise ReferenceError(
+            f"objective.reference: the standard leg fails on this scenario ({result.failure}); "
+            "set the reference point yourself"
+        )
+    point = {m: REFERENCE_FACTOR * float(result.metrics[m]) for m in objective.metrics}
+    bad = [m for m, v in point.items() if not v > 0]
+    if bad:
+        raise ReferenceError(
+            f"objective.reference: the standard leg's {', '.join(bad)} is not positive; "
+            "set the reference point yourself"
+        )
+    data = loaded.resolved
+    data["objective"]["reference"] = point
+    return LoadedSpec(Spec.model_validate(data), loaded.source)
