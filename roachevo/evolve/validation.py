@@ -34,6 +34,7 @@ from roachevo.design.record import Design
 from roachevo.seeding import VALIDATION, derive_seed
 from roachevo.sim.evaluate import SCALARS, Evaluation
 from roachevo.spec.model import Spec
+from roachevo.spec.search import ParetoObjective
 
 FORMAT_VERSION = 1
 LEVEL = 0.95
@@ -153,10 +154,12 @@ def validate(
     candidates: Sequence[Candidate],
     episodes: int | None = None,
     first: int = 0,
+    search_hypervolume: float | None = None,
 ) -> dict[str, Any]:
     """Evaluate the candidates and the standard leg on the held-out episodes (module docs);
     ``first`` skips that many episodes of the validation stream (a confirmation set that the
-    selection never saw)."""
+    selection never saw). For a pareto objective the result also has a ``front`` section
+    (``roachevo.evolve.front_validation``)."""
     n = spec.validation.episodes if episodes is None else episodes
     seeds = validation_seeds(spec, n, first)
     standard = Candidate(design_from_tip(spec.robot.standard_tip), "standard")
@@ -172,7 +175,13 @@ def validate(
     best = min(
         searched, key=lambda i: (designs[i]["failures"], designs[i]["objective"]), default=None
     )
+    out: dict[str, Any] = {}
+    if isinstance(spec.objective, ParetoObjective):
+        from roachevo.evolve.front_validation import annotate_front
+
+        out["front"] = annotate_front(spec.objective, designs, results, search_hypervolume)
     return {
+        **out,
         "format_version": FORMAT_VERSION,
         "episodes": len(seeds),
         "requested_episodes": n,

@@ -24,16 +24,19 @@ from roachevo.evolve.events import (
     GenerationFinished,
     ValidationStarted,
 )
+from roachevo.evolve.front_validation import front_candidates
 from roachevo.evolve.loop import Evolution
 from roachevo.evolve.validation import distinct_best, validate, validation_seeds
 from roachevo.runs.reference import resolve_reference
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
 from roachevo.spec.model import Spec
+from roachevo.spec.search import ParetoObjective
 from roachevo.store import (
     Database,
     EpisodeRow,
     EvaluationRow,
+    FrontRow,
     GenerationRow,
     RunDir,
     StoreError,
@@ -79,8 +82,16 @@ def _episode_rows(g: int, i: int, c: int, role: str, result: Evaluation) -> list
 class StoreWriter:
     """Subscriber: evaluation rows, generation rows, manifest progress and checkpoints."""
 
-    def __init__(self, run: RunDir, db: Database, checkpoint_every: int, total: int):
+    def __init__(
+        self,
+        run: RunDir,
+        db: Database,
+        checkpoint_every: int,
+        total: int,
+        pareto: ParetoObjective | None = None,
+    ):
         self.run = run
+        self.pareto = pareto
         self.db = db
         self.every = checkpoint_every
         self.total = total
@@ -122,6 +133,17 @@ class StoreWriter:
                 metrics=event.best.metrics,
             )
         )
+        pareto = self.pareto
+        if pareto is not None and event.front is not None and event.hypervolume is not None:
+            self.db.add_front(
+                FrontRow(
+                    generation=event.generation,
+                    metrics=tuple(pareto.metrics),
+                    reference=pareto.reference_point(),
+                    hypervolume=event.hypervolume,
+                    members=event.front,
+                )
+            )
         done = event.generation + 1
         self._pending = (done, event.snapshot)
         if done % self.every == 0 or done >= self.total:
@@ -209,10 +231,16 @@ def run_validation(
     k = top_k or spec.validation.top_k
     n = spec.validation.episodes if episodes is None else episodes
     rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
-    candidates = distinct_best(rows, k)
+    fronts = db.fronts()
+    search_hv = None
+    if isinstance(spec.objective, ParetoObjective) and fronts:
+        candidates = front_candidates(fronts[-1].members, spec.objective.metrics[0], k)
+        search_hv = fronts[-1].hypervolume
+    else:
+        candidates = distinct_best(rows, k)
     if bus is not None:
         bus.emit(ValidationStarted(len(candidates) + 1, len(validation_seeds(spec, n))))
-    result = validate(spec, backend, candidates, n)
+    result = validate(spec, backend, candidates, n, search_hypervolume=search_hv)
     result.update(result_versions(None))
     result["search_evaluations"] = len(rows)
     run.save_validation(result)
@@ -274,7 +302,8 @@ def _drive(
         evolution = Evolution(spec, backend)
         if checkpoint is not None:
             evolution.restore(checkpoint[1])
-        writer = StoreWriter(run, db, spec.output.checkpoint_every, total)
+        pareto = spec.objective if isinstance(spec.objective, ParetoObjective) else None
+        writer = StoreWriter(run, db, spec.output.checkpoint_every, total, pareto)
         writer.saved_generation = done
         evolution.bus.subscribe(writer)
         evolution.bus.subscribe(display)

@@ -8,6 +8,7 @@ from roachevo.store.database import (
     Database,
     EpisodeRow,
     EvaluationRow,
+    FrontRow,
     GenerationRow,
     open_readonly,
 )
@@ -20,6 +21,7 @@ __all__ = [
     "Database",
     "EpisodeRow",
     "EvaluationRow",
+    "FrontRow",
     "GenerationRow",
     "RunDir",
     "RunLock",

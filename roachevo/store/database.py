@@ -16,11 +16,18 @@ is ``0x52455631`` ("REV1") and ``meta(key, value)`` holds ``schema_version``. Ta
              objective REAL NULL, failure TEXT NULL, metrics TEXT (JSON), conditions TEXT
              (JSON object name -> value, see roachevo/sim/conditions.py),
              PRIMARY KEY(generation, iteration, candidate, role, episode))
+    fronts(generation INTEGER PRIMARY KEY, metrics TEXT (JSON list of names),
+           reference TEXT (JSON list, the metrics' units), hypervolume REAL (normalised, [-]),
+           members TEXT (JSON list of {generation, iteration, candidate, genome, design,
+           objective, metrics}))
 
 ``evaluations`` holds each design's aggregate over its episodes (``evaluation.aggregate``);
 ``episodes`` (schema 3) holds every episode of it, enough to redraw any figure or recompute
-any aggregate without simulating again. A schema-2 database (roachevo 0.1) has no
-``episodes`` table: it opens read-only (``show``, ``compare``, ``verify``), never for writing.
+any aggregate without simulating again. ``fronts`` (schema 4) holds, for a pareto run, the
+non-dominated set of the search so far after each generation and its hypervolume
+(``roachevo/evolve/front.py``). A schema-2 database (roachevo 0.1) has no ``episodes`` table: it
+opens read-only (``show``, ``compare``, ``verify``), never for writing. A schema-3 one gains the
+empty ``fronts`` table when it is opened for writing.
 
 Every row carries ``checksum``: the SHA-256 (hex, first 32 digits) of the JSON list of its
 stored values in column order; reading a row whose values no longer match (a hand edit, a
@@ -46,8 +53,8 @@ from typing import Any, TypeVar
 
 from roachevo.store.manifest import StoreError
 
-SCHEMA_VERSION = 3  # 2: per-row checksums; 3: the episodes table
-READABLE_VERSIONS = (2, 3)
+SCHEMA_VERSION = 4  # 2: per-row checksums; 3: the episodes table; 4: the fronts table
+READABLE_VERSIONS = (2, 3, 4)
 APPLICATION_ID = 0x52455631
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -68,7 +75,12 @@ CREATE TABLE episodes (
     failure TEXT, metrics TEXT NOT NULL, conditions TEXT NOT NULL, checksum TEXT NOT NULL,
     PRIMARY KEY (generation, iteration, candidate, role, episode));
 """
-_Row = TypeVar("_Row", "EvaluationRow", "GenerationRow", "EpisodeRow")
+_FRONTS = """
+CREATE TABLE fronts (
+    generation INTEGER PRIMARY KEY, metrics TEXT NOT NULL, reference TEXT NOT NULL,
+    hypervolume REAL, members TEXT NOT NULL, checksum TEXT NOT NULL);
+"""
+_Row = TypeVar("_Row", "EvaluationRow", "GenerationRow", "EpisodeRow", "FrontRow")
 _EVAL_ORDER = "generation, iteration, role, candidate"
 _PROBLEMS = {
     5: "the database is locked by another process",
@@ -138,7 +150,24 @@ class EpisodeRow:
     conditions: dict[str, float]
 
 
+@dataclass(frozen=True)
+class FrontRow:
+    """The non-dominated search designs after ``generation`` and their hypervolume [-]."""
+
+    generation: int
+    metrics: tuple[str, ...]
+    reference: tuple[float, ...]
+    hypervolume: float
+    members: list[dict[str, Any]]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "metrics", tuple(str(m) for m in self.metrics))
+        object.__setattr__(self, "reference", tuple(float(r) for r in self.reference))
+
+
 _JSON_COLUMNS = {
+    "members",
+    "reference",
     "design",
     "genome",
     "metrics",
@@ -147,7 +176,13 @@ _JSON_COLUMNS = {
     "best_design",
     "conditions",
 }
-_REAL_COLUMNS = {"objective", "best_objective", "best_so_far", "standard_objective"}
+_REAL_COLUMNS = {
+    "objective",
+    "best_objective",
+    "best_so_far",
+    "standard_objective",
+    "hypervolume",
+}
 
 
 def _json(value: Any) -> str:
@@ -188,7 +223,9 @@ def _digest(values: Iterable[Any]) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
 
 
-def _params(row: EvaluationRow | GenerationRow | EpisodeRow, columns: list[str]) -> list[Any]:
+def _params(
+    row: EvaluationRow | GenerationRow | EpisodeRow | FrontRow, columns: list[str]
+) -> list[Any]:
     values = [_encode(c, getattr(row, c)) for c in columns]
     return [*values, _digest(values)]
 
@@ -197,7 +234,8 @@ def _from_sql(cls: type[_Row], r: sqlite3.Row, columns: list[str], path: Path) -
     is_eval = cls is EvaluationRow
     if _digest(r[c] for c in columns) != r["checksum"]:
         key = f"id {r['id']}" if is_eval else f"generation {r['generation']}"
-        table = {EvaluationRow: "evaluations", GenerationRow: "generations"}.get(cls, "episodes")
+        names = {EvaluationRow: "evaluations", GenerationRow: "generations", FrontRow: "fronts"}
+        table = names.get(cls, "episodes")
         if cls is EpisodeRow:
             key += f", iteration {r['iteration']}, candidate {r['candidate']}, {r['role']}"
             key += f", episode {r['episode']}"
@@ -215,6 +253,7 @@ _EVAL_COLUMNS = [f.name for f in fields(EvaluationRow) if f.name != "id"]
 _GEN_COLUMNS = [f.name for f in fields(GenerationRow)]
 _EPISODE_COLUMNS = [f.name for f in fields(EpisodeRow)]
 _EPISODE_ORDER = "generation, iteration, role, candidate, episode"
+_FRONT_COLUMNS = [f.name for f in fields(FrontRow)]
 
 
 def _insert(table: str, columns: list[str]) -> str:
@@ -244,7 +283,7 @@ class Database:
         with db._guard("creating the schema"):
             db._conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
             db._conn.executescript(
-                f"BEGIN; {_SCHEMA} INSERT INTO meta VALUES ('schema_version', "
+                f"BEGIN; {_SCHEMA} {_FRONTS} INSERT INTO meta VALUES ('schema_version', "
                 f"'{SCHEMA_VERSION}'); COMMIT;"
             )
         return db
@@ -303,6 +342,12 @@ class Database:
                 f"{self.path}: schema_version {version} was written by an older development "
                 f"version of roachevo (without row checksums); rerun the experiment"
             )
+        if version == 3 and not self.readonly:
+            conn.executescript(
+                f"BEGIN; {_FRONTS} UPDATE meta SET value = '{SCHEMA_VERSION}' "
+                "WHERE key = 'schema_version'; COMMIT;"
+            )
+            version = SCHEMA_VERSION
         if version < SCHEMA_VERSION and not self.readonly:
             raise StoreError(
                 f"{self.path}: schema_version {version} was written by roachevo 0.1; it can be "
@@ -379,6 +424,23 @@ class Database:
                     f"{self.path}: generation {row.generation} is already stored"
                 ) from None
 
+    def add_front(self, row: FrontRow) -> None:
+        """Insert the front after one generation."""
+        with self.transaction() as conn:
+            try:
+                conn.execute(_insert("fronts", _FRONT_COLUMNS), _params(row, _FRONT_COLUMNS))
+            except sqlite3.IntegrityError:
+                raise StoreError(
+                    f"{self.path}: the front of generation {row.generation} is already stored"
+                ) from None
+
+    def fronts(self) -> list[FrontRow]:
+        """Every stored front, by generation (none before schema 4, or for a weighted run)."""
+        if self.schema_version < 4:
+            return []
+        rows = self._select("SELECT * FROM fronts ORDER BY 1")
+        return [_from_sql(FrontRow, r, _FRONT_COLUMNS, self.path) for r in rows]
+
     def _select(self, sql: str, params: tuple[Any, ...] = ()) -> list[sqlite3.Row]:
         with self._guard("reading"):
             return self._conn.execute(sql, params).fetchall()
@@ -413,7 +475,8 @@ class Database:
             a = conn.execute("DELETE FROM evaluations WHERE generation > ?", (generation,))
             b = conn.execute("DELETE FROM generations WHERE generation > ?", (generation,))
             c = conn.execute("DELETE FROM episodes WHERE generation > ?", (generation,))
-            return int(a.rowcount + b.rowcount + c.rowcount)
+            d = conn.execute("DELETE FROM fronts WHERE generation > ?", (generation,))
+            return int(a.rowcount + b.rowcount + c.rowcount + d.rowcount)
 
     def dump_rows(self, exclude: Iterable[str] = ("id", "wall_time")) -> list[tuple[Any, ...]]:
         """Every row of both tables as ``(table, *stored values)``, canonically ordered."""
@@ -425,6 +488,8 @@ class Database:
         ]
         if self.schema_version >= 3:
             tables.append(("episodes", _EPISODE_COLUMNS, _EPISODE_ORDER))
+        if self.schema_version >= 4:
+            tables.append(("fronts", _FRONT_COLUMNS, "generation"))
         for table, columns, order in tables:
             names = ", ".join(c for c in columns if c not in skip)
             rows = self._select(f"SELECT {names} FROM {table} ORDER BY {order}")
