@@ -50,18 +50,27 @@ def _rows(run_dir: Path) -> list[tuple]:
         return db.dump_rows()
 
 
-def crash_test(kills: int, seed: int = 0, workdir: Path | None = None) -> tuple[int, int]:
-    """Kill and resume ``kills`` times; returns (kills that landed, resumes). Raises on a diff."""
+def crash_test(
+    kills: int,
+    seed: int = 0,
+    workdir: Path | None = None,
+    spec: Path = SPEC,
+    settings: list[str] | None = None,
+) -> tuple[int, int]:
+    """Kill and resume ``kills`` times; returns (kills that landed, resumes). Raises on a diff.
+    ``settings`` (``--set`` arguments) default to :data:`SMALL`; the spec must not rename."""
     rng = random.Random(seed)
     base = Path(workdir or tempfile.mkdtemp(prefix="roachevo-crash-"))
-    reference = _cli("run", str(SPEC), "--runs-dir", str(base / "ref"), *SMALL)
+    small = SMALL if settings is None else settings
+    name = spec.stem
+    reference = _cli("run", str(spec), "--runs-dir", str(base / "ref"), *small)
     start = time.perf_counter()
     _, err = reference.communicate()
     full = time.perf_counter() - start
     assert reference.returncode == 0, err
-    run_dir = base / "crash" / "quickstart"
+    run_dir = base / "crash" / name
     landed = resumes = 0
-    proc = _cli("run", str(SPEC), "--runs-dir", str(base / "crash"), *SMALL)
+    proc = _cli("run", str(spec), "--runs-dir", str(base / "crash"), *small)
     for _ in range(kills):
         time.sleep(rng.uniform(0.0, full))
         if proc.poll() is None:
@@ -69,13 +78,13 @@ def crash_test(kills: int, seed: int = 0, workdir: Path | None = None) -> tuple[
             landed += 1
         proc.wait()
         if not (run_dir / "manifest.json").exists():  # killed before the run dir existed
-            proc = _cli("run", str(SPEC), "--runs-dir", str(base / "crash"), *SMALL)
+            proc = _cli("run", str(spec), "--runs-dir", str(base / "crash"), *small)
             continue
         proc = _cli("resume", str(run_dir))
         resumes += 1
     _, err = proc.communicate()
     assert proc.returncode == 0, err
-    if _rows(run_dir) != _rows(base / "ref" / "quickstart"):
+    if _rows(run_dir) != _rows(base / "ref" / name):
         raise AssertionError(f"database differs from the uninterrupted run ({base})")
     return landed, resumes
 

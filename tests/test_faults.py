@@ -41,6 +41,31 @@ def test_twenty_random_kills_then_resumes_equal_the_uninterrupted_run(tmp_path: 
     assert landed >= 10 and resumes >= 10
 
 
+PARETO_SMALL = [
+    *("--set", "evolution.generations=5", "--set", "optimiser.population=6"),
+    *("--set", "optimiser.iterations=2", "--set", "episode.steps=200"),
+    *("--set", "evaluation.backend=serial", "--set", "evaluation.episodes=2"),
+    *("--set", "validation.episodes=0"),
+]
+
+
+@pytest.mark.parametrize("optimiser", ["nsga2", "motpe", "reinforce"])
+def test_pareto_runs_killed_and_resumed_equal_the_uninterrupted_run(
+    optimiser: str, tmp_path: Path
+) -> None:
+    """Fronts, Optuna's rebuilt histories and ParEGO weights survive SIGKILL + resume."""
+    spec = ROOT / "examples" / "pareto-flat-straight.yaml"
+    settings = [*PARETO_SMALL, "--set", f"optimiser.kind={optimiser}"]
+    landed, resumes = crash_test(kills=5, seed=2, workdir=tmp_path, spec=spec, settings=settings)
+    assert landed >= 2 and resumes >= 2
+
+
+def test_a_tpe_run_killed_and_resumed_equals_the_uninterrupted_run(tmp_path: Path) -> None:
+    settings = [*SMALL, "--set", "optimiser.kind=tpe"]
+    landed, resumes = crash_test(kills=5, seed=3, workdir=tmp_path, settings=settings)
+    assert landed >= 2 and resumes >= 2
+
+
 def test_a_worker_killed_mid_evaluation_is_retried_with_the_same_result() -> None:
     from roachevo.backends.process import ProcessBackend
     from roachevo.backends.serial import SerialBackend

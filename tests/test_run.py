@@ -256,7 +256,8 @@ def test_a_second_process_on_the_same_run_is_refused(reference: Path, tmp_path: 
     "example", ["flat-straight", "flat-curved", "hilly-straight", "hilly-curved"]
 )
 def test_every_thesis_example_runs_with_every_optimiser(example: str, tmp_path: Path) -> None:
-    for kind in ("reinforce", "actor_critic", "hill_climb", "genetic", "cmaes", "random"):
+    kinds = ("reinforce", "actor_critic", "hill_climb", "genetic", "cmaes", "random", "tpe", "gp")
+    for kind in kinds:
         extra = ", parents: 2" if kind == "genetic" else ""
         result = run_cli(
             "run",

@@ -31,10 +31,20 @@ def evaluate(
         str,
         typer.Option(
             "--design",
-            help="standard | initial | random | a design YAML file | a run directory (its best).",
+            help="standard | initial | random | a design YAML file | a run directory (its "
+            "best, or see --pick).",
             metavar="D",
         ),
     ] = "standard",
+    pick: Annotated[
+        str | None,
+        typer.Option(
+            "--pick",
+            metavar="best|front:K",
+            help="With --design RUN_DIR: the run's best design (default) or a pareto run's "
+            "K-th front member (the K column of `roachevo show`).",
+        ),
+    ] = None,
     episodes: Annotated[
         int | None, typer.Option("--episodes", min=1, help="Episodes (default: the spec's).")
     ] = None,
@@ -58,7 +68,7 @@ def evaluate(
     """
     try:
         spec = load_spec(spec_path, overrides=set_ or []).spec
-        chosen = _design(spec, design)
+        chosen = _design(spec, design, pick)
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
     from roachevo.seeding import STANDALONE, derive_seed
@@ -211,16 +221,22 @@ def print_episode_report(spec: Any, report: dict[str, Any], labels: list[str]) -
         err.print(_paired_line(labels[0], report["vs_standard"]), markup=False)
 
 
-def _design(spec: Any, source: str) -> Any:
-    """A named design, a design file, or a run directory's best design."""
+def _design(spec: Any, source: str, pick: str | None = None) -> Any:
+    """A named design, a design file, or a run directory's best (or ``pick``ed) design."""
     if Path(source).is_dir():
+        from roachevo.report.errors import ReportError
+        from roachevo.report.front_records import is_front_pick
         from roachevo.report.summary import design_from_run
         from roachevo.store import StoreError
 
+        if pick not in (None, "best") and not is_front_pick(pick):
+            raise fail([f"--pick must be best or front:K, got {pick!r}"])
         try:
-            return design_from_run(source)
-        except StoreError as exc:
+            return design_from_run(source, pick or "best")
+        except (StoreError, ReportError) as exc:
             raise fail([str(exc)]) from None
+    if pick is not None:
+        raise fail([f"--pick {pick} needs --design RUN_DIR (a run directory)"])
     from roachevo.design.io import design_from_source
 
     return design_from_source(spec, source)

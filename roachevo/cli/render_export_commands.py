@@ -14,8 +14,9 @@ DesignOption = Annotated[
     str,
     typer.Option(
         "--design",
-        metavar="best|initial|standard",
-        help="Which stored evaluation: the best search row, the initial or the standard design.",
+        metavar="best|initial|standard|front:K",
+        help="Which stored evaluation: the best search row, the initial or the standard "
+        "design, or a pareto run's K-th front member (the K column of `roachevo show`).",
     ),
 ]
 
@@ -55,7 +56,7 @@ def render(
     from roachevo.report.render import RenderRequest, default_out, render_run
     from roachevo.store import StoreError
 
-    target = out if out is not None else default_out(run_dir, design, closeup)
+    target = out if out is not None else default_out(run_dir, design.replace(":", ""), closeup)
     request = RenderRequest(run_dir, target, design, closeup, width, height, fps, at)
     try:
         result = render_run(request)

@@ -231,3 +231,6 @@ def _print_summary(summary: dict[str, Any]) -> None:
 
         err.print(validation_table(validation))
         err.print(validation_sentence(validation), markup=False)
+    from roachevo.report.front_table import print_front
+
+    print_front(err, summary)

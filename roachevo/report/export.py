@@ -2,9 +2,10 @@
 
 Records first: :func:`choose_evaluation` picks one stored evaluation row of a run (``best``:
 the lowest finite objective among the search rows, earliest on ties; ``initial``: the initial
-design's row; ``standard``: the standard leg's last row) together with the run's validated
-spec; :func:`replay_evaluation` re-runs it exactly (``roachevo render`` draws that). Writers
-second: :func:`robot_mjcf` (``robot.xml``), :func:`design_yaml_text`
+design's row; ``standard``: the standard leg's last row; ``front:K``: the search row of a
+pareto run's K-th front member, see :mod:`roachevo.report.front_records`) together with the
+run's validated spec; :func:`replay_evaluation` re-runs it exactly (``roachevo render`` draws
+that). Writers second: :func:`robot_mjcf` (``robot.xml``), :func:`design_yaml_text`
 (``design.yaml``) and :func:`roachevo.report.stl.write_tip_stl` (``tip.stl``).
 
 Nothing here unpickles anything: the run is read through its ``spec.yaml`` and its SQLite
@@ -26,6 +27,8 @@ from numpy.typing import NDArray
 from roachevo import __version__
 from roachevo.design.constraints import check
 from roachevo.design.record import Design
+from roachevo.report.errors import ReportError
+from roachevo.report.front_records import is_front_pick, member_row, pick_member
 from roachevo.report.stl import write_tip_stl
 from roachevo.sim.metrics import METRIC_UNITS
 from roachevo.spec.model import Spec
@@ -33,6 +36,7 @@ from roachevo.spec.yamlio import dump
 from roachevo.store import EvaluationRow, RunDir
 
 DESIGN_CHOICES = ("best", "initial", "standard")
+"""The named choices; ``front:K`` (K from 1, a pareto run's front member) is accepted too."""
 DESIGN_UNITS = {
     "primitive": "-",
     "height": "m",
@@ -53,10 +57,6 @@ _ELEVATION = "@ROACHEVO_ELEVATION@"
 FloatVec = NDArray[np.float64]
 
 
-class ReportError(Exception):
-    """A problem with what the user asked for, in one line (the CLI exits 2)."""
-
-
 @dataclass(frozen=True)
 class ChosenEvaluation:
     """One stored evaluation of a run and what is needed to rebuild it."""
@@ -65,7 +65,7 @@ class ChosenEvaluation:
     run_name: str
     spec_hash: str
     spec: Spec
-    which: str  # best | initial | standard
+    which: str  # best | initial | standard | front:K
     row: EvaluationRow
     design: Design
     versions: dict[str, str] = field(default_factory=dict)
@@ -75,18 +75,22 @@ def choose_evaluation(run_dir: str | Path, which: str) -> ChosenEvaluation:
     """The stored row of ``which`` design in the run at ``run_dir``; StoreError/ReportError."""
     from roachevo.report.summary import run_best_row
 
-    if which not in DESIGN_CHOICES:
-        raise ReportError(f"--design must be one of {', '.join(DESIGN_CHOICES)}, got {which!r}")
+    if which not in DESIGN_CHOICES and not is_front_pick(which):
+        raise ReportError(
+            f"--design must be one of {', '.join(DESIGN_CHOICES)} or front:K, got {which!r}"
+        )
     run = RunDir.open(run_dir)
     spec = run.loaded_spec().spec
     with run.database(readonly=True) as db:
-        if which == "best":
+        if is_front_pick(which):
+            row = member_row(db, pick_member(run, db, which))
+        elif which == "best":
             row = run_best_row(run, db)
         else:
             rows = db.evaluations(role=which)
             row = (rows[0] if which == "initial" else rows[-1]) if rows else None
     if row is None:
-        what = "no successful search evaluation" if which == "best" else f"no {which} evaluation"
+        what = {"best": "no successful search evaluation"}.get(which, f"no {which} evaluation")
         raise ReportError(f"{run.path}: {what} stored yet")
     try:
         design = Design.from_dict(row.design)

@@ -4,6 +4,13 @@ Every table and figure says which objective it shows: the **search objective** (
 the search drew) or the **validated objective** (the mean over the held-out validation episodes
 of ``validation.json``). A validated run's report adds a "Validation" section: the validation
 table (the one ``roachevo verify`` prints, as Markdown), its sentence, and ``validation.png``.
+
+A pareto run's report adds a "Front" section (:mod:`roachevo.report.front_figures`):
+``front.png`` (every search evaluation, the final search front, the validated front, the
+standard leg and the initial design; three pairwise panels for three metrics) and
+``hypervolume.png`` (against generation and evaluations), the reference point, the search and
+validated hypervolumes [-], and where the standard leg stands (the ``front`` section of
+``validation.json``). A weighted run's report has neither.
 """
 
 from __future__ import annotations
@@ -13,13 +20,19 @@ from pathlib import Path
 from typing import Any
 
 from roachevo.design.record import Design
-from roachevo.report import figures
+from roachevo.optim.pareto import dominated_by
+from roachevo.report import figures, front_figures
 from roachevo.report.summary import run_best_row, run_summary
 from roachevo.report.tables import DESIGN_ROWS, METRIC_ROWS, fmt
 from roachevo.report.trajectory import plot_trajectories, trajectory_records
-from roachevo.report.validation_table import validation_sentence, validation_table
+from roachevo.report.validation_table import (
+    design_label,
+    validation_sentence,
+    validation_table,
+)
 from roachevo.sim.episode import Recording, Scenario, run_episode
-from roachevo.store import EvaluationRow, RunDir, StoreError
+from roachevo.sim.metrics import METRIC_UNITS
+from roachevo.store import EvaluationRow, FrontRow, RunDir, StoreError
 
 FORMATS = ("png", "svg", "pdf")
 
@@ -75,14 +88,38 @@ def markdown_from_table(table: Any, headers: dict[str, str] | None = None) -> st
     return "\n".join(lines)
 
 
+FrontRecords = tuple[front_figures.FrontRecords, front_figures.HypervolumeRecords]
+
+
+def _front_figures(
+    fronts: list[FrontRow],
+    rows: list[EvaluationRow],
+    validation: dict[str, Any] | None,
+    out: Path,
+    formats: Sequence[str],
+    title: str,
+) -> tuple[dict[str, list[Path]], FrontRecords]:
+    """``front`` and ``hypervolume`` figures of a pareto run, and their records."""
+    front = front_figures.front_records(fronts[-1], rows, validation)
+    volume = front_figures.hypervolume_records(fronts, rows, validation)
+    made = {
+        "front": [front_figures.plot_front(front, out / f"front.{e}", title) for e in formats],
+        "hypervolume": [
+            front_figures.plot_hypervolume(volume, out / f"hypervolume.{e}", title) for e in formats
+        ],
+    }
+    return made, (front, volume)
+
+
 def _figures(
     run: RunDir, out: Path, formats: Sequence[str], validation: dict[str, Any] | None
-) -> tuple[dict[str, list[Path]], figures.TradeoffRecords]:
+) -> tuple[dict[str, list[Path]], figures.TradeoffRecords, FrontRecords | None]:
     spec = run.loaded_spec().spec
     scenario = Scenario.from_spec(spec)
     with run.database(readonly=True) as db:
         generations = db.generations()
         rows = db.evaluations()
+        fronts = db.fronts()
         best = run_best_row(run, db)
     if not generations:
         raise StoreError(f"{run.path}: no finished generation yet; nothing to report")
@@ -114,7 +151,10 @@ def _figures(
     if validation and validation.get("designs"):
         held_out = figures.validation_records(validation)
         draw("validation", figures.plot_validation, held_out, f"{spec.name}: validated objective")
-    return made, tradeoff
+    if not fronts:
+        return made, tradeoff, None
+    drawn, records = _front_figures(fronts, rows, validation, out, formats, spec.name)
+    return {**made, **drawn}, tradeoff, records
 
 
 def build_report(
@@ -130,9 +170,9 @@ def build_report(
         raise StoreError(f"{target}: exists and is not a directory")
     target.mkdir(parents=True, exist_ok=True)
     validation = run.load_validation()
-    made, tradeoff = _figures(run, target, formats, validation)
+    made, tradeoff, front = _figures(run, target, formats, validation)
     summary = run_summary(run)
-    text = _markdown(summary, made, tradeoff, validation)
+    text = _markdown(summary, made, tradeoff, validation, front)
     path = target / "report.md"
     path.write_text(text, encoding="utf-8")
     return path
@@ -191,6 +231,7 @@ def _markdown(
     made: dict[str, list[Path]],
     tradeoff: figures.TradeoffRecords,
     validation: dict[str, Any] | None,
+    front: FrontRecords | None = None,
 ) -> str:
     columns = _columns(summary, validation)
     best = summary["best"] or {}
@@ -218,9 +259,119 @@ def _markdown(
     ]
     if validation and validation.get("designs"):
         lines += _validation_section(validation, made)
+    if front is not None:
+        lines += _front_section(*front, validation, made)
     lines += ["## Figures", ""]
     for name, caption in _CAPTIONS.items():
         if made.get(name):
             text = caption.format(slope=tradeoff.slope, r=tradeoff.pearson_r)
             lines += [f"![{name}]({made[name][0].name})", "", text, ""]
     return "\n".join(lines)
+
+
+def _front_table(
+    front: front_figures.FrontRecords,
+    volume: front_figures.HypervolumeRecords,
+    validation: dict[str, Any] | None,
+) -> list[str]:
+    rows = ["| | unit | value |", "|---|---|---|"]
+    for metric, value in zip(front.metrics, front.reference, strict=True):
+        name = front_figures.metric_label(metric).rsplit(" [", 1)[0]
+        rows.append(f"| reference point: {name} | {METRIC_UNITS.get(metric, '-')} | {fmt(value)} |")
+    rows.append(
+        f"| search front after generation {front.front_after} | designs | {len(front.front)} |"
+    )
+    hv = fmt(float(volume.hypervolume[-1])) if len(volume.hypervolume) else "-"
+    rows.append(f"| search hypervolume (search episodes) | - | {hv} |")
+    if validation and validation.get("front"):
+        section, validated = validation["front"], len(validation["designs"]) - 1
+        rows.append(
+            f"| validated front ({validation['episodes']} held-out episodes) | designs | "
+            f"{len(section['members'])} of {validated} validated |"
+        )
+        rows.append(f"| validated hypervolume (held-out episodes) | - | {fmt(volume.validated)} |")
+    return rows
+
+
+def _standard_position(front: front_figures.FrontRecords, validation: dict[str, Any] | None) -> str:
+    """Where the standard leg stands: among the validated designs when validated, else
+    against the search front on its last search evaluation."""
+    if validation and validation.get("front"):
+        section, designs = validation["front"], validation["designs"]
+        n = len(designs) - 1
+        k = int(section["standard_dominated_by"])
+        where = (
+            f"on the validated front (none of the {n} validated designs dominates its "
+            "held-out means)"
+            if section["standard_on_front"]
+            else f"dominated by {k} of the {n} validated designs (held-out means)"
+        )
+        beating = [design_label(designs[i], i + 1) for i in section["dominates_standard"]]
+        claim = (
+            f"better than it on every metric beyond noise (each paired difference's 95 % "
+            f"interval clear of 0): {', '.join(beating)}"
+            if beating
+            else "no validated design is better than it on every metric beyond noise (each "
+            "paired difference's 95 % interval clear of 0)"
+        )
+        return f"Standard leg: {where}; {claim}."
+    standard = front.markers.get("standard leg (search)")
+    if standard is None:
+        return "Standard leg: no successful search evaluation of it is stored."
+    k = dominated_by(standard, front.front)
+    where = (
+        "no member of the final search front dominates it"
+        if k == 0
+        else f"dominated by {k} of the final search front's {len(front.front)} members"
+    )
+    return f"Standard leg (search episodes, not validated): {where}."
+
+
+_FRONT_CAPTIONS = {
+    "front": "Every search evaluation (faint, coloured by generation), the final search front "
+    "(black staircase, members ringed), {validated}the standard leg (black star: its last search "
+    "evaluation{held_out}) and the initial design (grey square); the staircase closes at the "
+    "hypervolume reference (grey +).{pairs}",
+    "hypervolume": "Normalised hypervolume [-] of the search front after each generation, "
+    "against the generation and against the cumulative number of search evaluations (failed "
+    "ones included){validated_hv}.",
+}
+
+
+def _front_section(
+    front: front_figures.FrontRecords,
+    volume: front_figures.HypervolumeRecords,
+    validation: dict[str, Any] | None,
+    made: dict[str, list[Path]],
+) -> list[str]:
+    names = " and ".join(front_figures.metric_label(m) for m in front.metrics)
+    validated = bool(validation and validation.get("front"))
+    lines = [
+        "## Front",
+        "",
+        f"Pareto objective: {names}, minimised together. Hypervolumes are normalised: each "
+        "metric divided by its reference value, measured against (1, ..., 1); unit [-], "
+        "higher is better.",
+        "",
+        *_front_table(front, volume, validation),
+        "",
+        _standard_position(front, validation),
+        "",
+    ]
+    words = {
+        "validated": "the validated front (red diamonds, dashed: held-out means), "
+        if validated
+        else "",
+        "held_out": "; white star: its held-out means" if validated else "",
+        "pairs": " With three metrics, each panel is one pair; its staircase is the front's "
+        "members projected onto it and kept where no other projected member dominates them."
+        if len(front.metrics) == 3
+        else "",
+        "validated_hv": "; the red diamond is the validated front's, on the held-out episodes"
+        if validated
+        else "",
+    }
+    for name, caption in _FRONT_CAPTIONS.items():
+        if made.get(name):
+            lines += [f"![{name}]({made[name][0].name})", "", caption.format(**words), ""]
+    return lines

@@ -261,9 +261,14 @@ class Sample:
     seeds: tuple[int | None, ...]
 
 
-def wins(a: Sample, b: Sample) -> dict[str, Any]:
-    """How often ``a`` is lower: seed by seed when both have the same seeds (each once), else
-    over all pairings of a value of ``a`` with a value of ``b``."""
+def wins(a: Sample, b: Sample, higher_is_better: bool = False) -> dict[str, Any]:
+    """How often ``a`` is better (lower, or higher with ``higher_is_better``): seed by seed
+    when both have the same seeds (each once), else over all pairings of a value of ``a`` with
+    a value of ``b``."""
+
+    def better(x: float, y: float) -> bool:
+        return x > y if higher_is_better else x < y
+
     by_a = dict(zip(a.seeds, a.values, strict=True))
     by_b = dict(zip(b.seeds, b.values, strict=True))
     paired = (
@@ -273,8 +278,9 @@ def wins(a: Sample, b: Sample) -> dict[str, Any]:
         and by_a.keys() == by_b.keys()
     )
     if paired:
-        return {"wins": sum(by_a[s] < by_b[s] for s in by_a), "of": len(by_a), "by_seed": True}
-    count = sum(x < y for x in a.values for y in b.values)
+        count = sum(better(by_a[s], by_b[s]) for s in by_a)
+        return {"wins": count, "of": len(by_a), "by_seed": True}
+    count = sum(better(x, y) for x in a.values for y in b.values)
     return {"wins": count, "of": len(a.values) * len(b.values), "by_seed": False}
 
 
@@ -285,13 +291,17 @@ def _no_test(a: Sample, b: Sample) -> str:
     return f"no test is possible with one seed ({who} {verb} a single run)"
 
 
-def compare_samples(a: Sample, b: Sample, quantity: str = "objective") -> dict[str, Any]:
+def compare_samples(
+    a: Sample, b: Sample, quantity: str = "objective", *, higher_is_better: bool = False
+) -> dict[str, Any]:
     """Everything compare reports for a pair: medians, difference, CI, test, effect, words.
 
     ``quantity`` names what the values are (``"validated objective"``, ...) in the sentence
     and under ``"objective"``. The CI, the test and the effect size need at least two values
     on each side; otherwise ``test`` says why there is none. ``within_noise`` is whether the
-    CI contains 0 (None without a CI). Non-finite numbers become None (plain JSON).
+    CI contains 0 (None without a CI). Non-finite numbers become None (plain JSON). Lower is
+    better unless ``higher_is_better`` (a hypervolume): then the pair says so under
+    ``"higher_is_better"`` and its wins and words count higher values as better.
     """
     med_a, med_b = median_iqr(a.values).median, median_iqr(b.values).median
     difference = med_a - med_b
@@ -304,7 +314,7 @@ def compare_samples(a: Sample, b: Sample, quantity: str = "objective") -> dict[s
         "median_a": med_a,
         "median_b": med_b,
         "difference": difference if math.isfinite(difference) else None,
-        "wins": wins(a, b),
+        "wins": wins(a, b, higher_is_better),
         "ci": None,
         "mann_whitney": None,
         "cliffs_delta": None,
@@ -312,6 +322,8 @@ def compare_samples(a: Sample, b: Sample, quantity: str = "objective") -> dict[s
         "test": None,
         "within_noise": None,
     }
+    if higher_is_better:
+        pair["higher_is_better"] = True
     if min(len(a.values), len(b.values)) < 2:
         pair["test"] = _no_test(a, b)
     else:
@@ -337,12 +349,13 @@ def shared_decimals(*values: float | None) -> list[str]:
 def _head(pair: dict[str, Any]) -> str:
     a, b, won = pair["a"], pair["b"], pair["wins"]
     quantity = pair.get("objective", "objective")
+    higher = pair.get("higher_is_better", False)
     if won["of"] == 1:
         diff = pair["difference"]
         if diff is None or diff == 0:
             return f"{a} and {b} reach the same {quantity}"
-        relation = "better than" if diff < 0 else "worse than"
-        return f"{a} is {relation} {b} on the {quantity} (lower is better)"
+        relation = "better than" if (diff > 0) == higher else "worse than"
+        return f"{a} is {relation} {b} on the {quantity} ({_better(pair)} is better)"
     unit = "seeds" if won["by_seed"] else "pairings of their runs"
     return f"{a} is better than {b} in {won['wins']} of {won['of']} {unit} on the {quantity}"
 
@@ -355,12 +368,17 @@ def _noise_head(pair: dict[str, Any]) -> list[str]:
     return [
         f"within noise: {a} vs {b} on the {pair.get('objective', 'objective')}, median "
         f"difference {diff} (95 % CI {low} to {high}, which contains 0)",
-        f"{a} is lower in {won['wins']} of {won['of']} {unit}",
+        f"{a} is {_better(pair)} in {won['wins']} of {won['of']} {unit}",
     ]
 
 
+def _better(pair: dict[str, Any]) -> str:
+    return "higher" if pair.get("higher_is_better") else "lower"
+
+
 def sentence(pair: dict[str, Any]) -> str:
-    """The pair's result in plain words, from a's side (lower objective is better)."""
+    """The pair's result in plain words, from a's side (lower is better unless the pair
+    says ``higher_is_better``)."""
     ci = pair["ci"]
     if pair.get("within_noise"):
         parts = _noise_head(pair)

@@ -4,6 +4,11 @@
 :mod:`roachevo.evolve.validation`) when the run has been validated, with ``"source":
 "validated"``; otherwise the search's best (``"source": "search"``). ``search_best`` is always
 the lowest objective the search itself saw.
+
+A pareto run's summary also has ``front`` (its members, ranked as ``roachevo show`` lists them;
+``front:K`` picks the K-th), ``hypervolume`` (the validated front's when validated, else the
+search's), ``search_hypervolume`` and ``front_details``; see
+:mod:`roachevo.report.front_records`. A weighted run's summary has none of these keys.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from roachevo.design.record import Design
+from roachevo.report.front_records import front_summary, is_front_pick, pick_member
 from roachevo.store import Database, EvaluationRow, RunDir, StoreError
 from roachevo.store.manifest import result_versions
 
@@ -83,6 +89,7 @@ def run_summary(run: RunDir) -> dict[str, Any]:
             "standard": _result(standard[-1] if standard else None),
             "validation": validation_summary(validation),
         }
+        summary.update(front_summary(run, db, validation) or {})
         return summary
 
 
@@ -127,9 +134,12 @@ def validation_summary(validation: dict[str, Any] | None) -> dict[str, Any] | No
 
 
 def design_from_run(path: str | Path, which: str = "best") -> Design:
-    """A run's best design (lowest finite objective), or its ``initial`` / ``standard`` one."""
+    """A run's best design (lowest finite objective), its ``initial`` / ``standard`` one, or
+    the ``front:K`` member of a pareto run (ReportError for a bad K)."""
     run = RunDir.open(path)
     with run.database(readonly=True) as db:
+        if is_front_pick(which):
+            return Design.from_dict(pick_member(run, db, which)["design"])
         if which == "best":
             row = run_best_row(run, db)
         else:
