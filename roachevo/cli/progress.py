@@ -74,6 +74,11 @@ class ProgressDisplay:
             status = (
                 f"best {self._best:.4g} | std {event.standard.objective:.4g} | {rate:.1f} eval/s"
             )
+            if event.hypervolume is not None and event.front is not None:
+                status = (
+                    f"front {len(event.front)} | hypervolume {event.hypervolume:.4f} [-] | "
+                    f"{rate:.1f} eval/s"
+                )
             self._progress.update(self._task, completed=event.generation + 1, status=status)
         elif isinstance(event, ValidationStarted):
             status = (

@@ -21,7 +21,7 @@ from roachevo.spec.search import ObjectiveTerm, ParetoObjective, WeightedObjecti
 REFERENCE_FACTOR = 2.0
 
 
-class ReferenceError(RuntimeError):
+class ReferencePointError(RuntimeError):
     """The standard leg cannot give a reference point (it fails on this scenario)."""
 
 
@@ -41,14 +41,14 @@ def resolve_reference(loaded: LoadedSpec) -> LoadedSpec:
     standard = design_from_tip(spec.robot.standard_tip)
     (result,) = evaluate([standard], Scenario.from_spec(measuring), [reference_seeds(spec)])
     if not result.ok:
-        raise ReferenceError(
+        raise ReferencePointError(
             f"objective.reference: the standard leg fails on this scenario ({result.failure}); "
             "set the reference point yourself"
         )
     point = {m: REFERENCE_FACTOR * float(result.metrics[m]) for m in objective.metrics}
     bad = [m for m, v in point.items() if not v > 0]
     if bad:
-        raise ReferenceError(
+        raise ReferencePointError(
             f"objective.reference: the standard leg's {', '.join(bad)} is not positive; "
             "set the reference point yourself"
         )

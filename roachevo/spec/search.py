@@ -129,7 +129,10 @@ def _thesis_objective() -> list[ObjectiveTerm]:
 class WeightedObjective(SpecModel):
     """One minimised number: a weighted sum of metrics (report: 0.025 CoT + 1.0 Eq. 3.1)."""
 
-    kind: Literal["weighted"] = Field("weighted", description="Objective kind.")
+    kind: Literal["weighted"] = Field(
+        "weighted",
+        description="'weighted': one number, the sum below; 'pareto': a front of 2-3 metrics.",
+    )
     terms: Annotated[list[ObjectiveTerm], Field(min_length=1)] = Field(
         default_factory=_thesis_objective, description="Weighted metrics, summed."
     )
@@ -156,7 +159,9 @@ class ParetoObjective(SpecModel):
     reference in every metric), which progress tables show; the front is the result.
     """
 
-    kind: Literal["pareto"] = Field(description="Objective kind.")
+    kind: Literal["pareto"] = Field(
+        description="'pareto': the non-dominated front of `metrics`; 'weighted': one sum."
+    )
     metrics: Annotated[list[Metric], Field(min_length=2, max_length=3)] = Field(
         description="The metrics traded off, each minimised (see docs/metrics.md)."
     )
