@@ -123,10 +123,11 @@ class _OptunaSampler(Optimiser):
             for _ in range(self.population):
                 trial = study.ask(dists)
                 self.asked.append({"params": dict(trial.params), "trial": trial})
+        trials = {t.number: t for t in study.get_trials(deepcopy=False)}
         out = []
         for entry in self.asked:
-            frozen = study._storage.get_trial(entry.pop("trial")._trial_id)
-            entry["system_attrs"] = _plain(frozen.system_attrs)
+            frozen = trials[entry.pop("trial").number]
+            entry["system_attrs"] = _plain(frozen.system_attrs)  # e.g. NSGA-II's generation
             out.append(self._genome(entry["params"]))
         return out
 

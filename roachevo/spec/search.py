@@ -193,7 +193,10 @@ class ParetoObjective(SpecModel):
     def reference_point(self) -> tuple[float, ...]:
         """The reference in ``metrics`` order; ValueError when not yet resolved."""
         if self.reference is None:
-            raise ValueError("the pareto reference point is not resolved yet (run start does)")
+            raise ValueError(
+                "objective.reference is not resolved yet: a run resolves it at start "
+                "(roachevo.runs.reference.resolve_reference), or set it in the spec"
+            )
         return tuple(float(self.reference[m]) for m in self.metrics)
 
 
