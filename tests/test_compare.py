@@ -497,9 +497,11 @@ def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path
         "mixed_versions",
         "notes",
         "curves",
+        "fronts",
         "files",
     }
-    assert printed["format"] == "roachevo-compare/2" and printed["mixed_versions"] is None
+    assert printed["format"] == "roachevo-compare/3" and printed["mixed_versions"] is None
+    assert printed["fronts"] is None and set(printed["files"]) == {"figure", "json"}
     assert [g["objective"] for g in printed["groups"]] == ["search objective"] * 2
     assert printed["pairs"][0]["objective"] == "search objective"
     assert (out / "learning_curves.png").stat().st_size > 10_000

@@ -301,3 +301,26 @@ def test_a_cmaes_run_from_before_restart_resumes_as_it_would_have(tmp_path: Path
     assert strip(got) == strip(expected)
     with RunDir.open(run_dir).database(readonly=True) as db:
         assert db.schema_version == 4 and db.fronts() == []
+
+
+def test_evaluate_resolves_a_pareto_specs_reference_like_a_run() -> None:
+    result = cli(
+        "evaluate",
+        PARETO,
+        "--design",
+        "standard",
+        "--json",
+        *("--set", "evaluation.episodes=1", "--set", "episode.steps=200"),
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    spec = load_spec(PARETO, overrides=["evaluation.episodes=1", "episode.steps=200"]).spec
+    from roachevo.runs.reference import resolve_reference
+
+    reference = resolve_reference(
+        load_spec(PARETO, overrides=["evaluation.episodes=1", "episode.steps=200"])
+    ).spec.objective.reference_point()
+    expected = np.mean(
+        [data["metrics"][m] / r for m, r in zip(spec.objective.metrics, reference, strict=True)]
+    )
+    assert data["objective"] == pytest.approx(expected, rel=1e-9)

@@ -18,6 +18,7 @@ if TYPE_CHECKING:
 
 FIGURE = "learning_curves.png"
 DATA = "comparison.json"
+FRONTS = "fronts.png"  # pareto runs only
 
 
 def compare(
@@ -32,11 +33,16 @@ def compare(
     ],
     out: Annotated[
         Path,
-        typer.Option("--out", help=f"Directory for {FIGURE} and {DATA} (created if needed)."),
+        typer.Option(
+            "--out",
+            help=f"Directory for {FIGURE}, {DATA} and, for pareto runs, {FRONTS} (created if "
+            "needed).",
+        ),
     ] = Path("comparison"),
     json_: JsonOption = False,
 ) -> None:
-    """Compare runs or groups of seeds: final results, Table 5.3 ranges, tests, curves."""
+    """Compare runs or groups of seeds: final results, Table 5.3 ranges, tests, curves, and
+    for pareto runs hypervolumes and fronts."""
     from roachevo.report.compare import CompareError, build_comparison
     from roachevo.store import StoreError
 
@@ -54,14 +60,20 @@ def compare(
 
 
 def write_outputs(comparison: Comparison, out: Path) -> dict[str, Any]:
-    """Write the figure and ``comparison.json`` to ``out``; return the JSON written."""
+    """Write the figures and ``comparison.json`` to ``out``; return the JSON written."""
     from roachevo.report.curves import render_learning_curves
+    from roachevo.report.front_figures import plot_overlay
 
     data = comparison.as_dict()
     data["files"] = {"figure": str(out / FIGURE), "json": str(out / DATA)}
+    overlay = comparison.fronts.overlay if comparison.fronts is not None else None
+    if overlay is not None:
+        data["files"]["fronts"] = str(out / FRONTS)
     try:
         out.mkdir(parents=True, exist_ok=True)
         render_learning_curves(comparison.curves, out / FIGURE)
+        if overlay is not None:
+            plot_overlay(overlay, out / FRONTS)
         text = json.dumps(data, indent=2, allow_nan=False) + "\n"
         (out / DATA).write_text(text, encoding="utf-8")
     except OSError as exc:
@@ -198,7 +210,63 @@ def print_comparison(data: dict[str, Any]) -> None:
         err.print(ranges_table(several))
     for pair in data["pairs"]:
         err.print(pair["sentence"], markup=False)
+    if data.get("fronts"):
+        err.print(fronts_table(data["fronts"]))
+        for pair in data["fronts"]["pairs"]:
+            err.print(pair["sentence"], markup=False)
     for note in data["notes"]:
         err.print(f"note: {note}", markup=False)
     files = data["files"]
-    err.print(f"wrote {files['figure']} and {files['json']}", markup=False)
+    written = [files["figure"], *([files["fronts"]] if "fronts" in files else [])]
+    err.print(f"wrote {', '.join(written)} and {files['json']}", markup=False)
+
+
+def _reference(fronts: dict[str, Any]) -> str:
+    if fronts["reference"] is None:
+        return "- (different metrics)"
+    units = fronts["units"]
+    pairs = zip(fronts["metrics"], fronts["reference"], strict=True)
+    text = ", ".join(f"{m} {v:.4g} [{units[m]}]" for m, v in pairs)
+    return text + (" (common, recomputed)" if fronts["recomputed"] else "")
+
+
+def fronts_table(fronts: dict[str, Any]) -> Table:
+    """Pareto groups as columns: metrics, reference point, the search and validated
+    hypervolumes [-] (median [Q1, Q3] over the group's pareto runs), the standard leg."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    title = (
+        f"Fronts (hypervolume [-], normalised by the reference {_reference(fronts)}; higher "
+        "is better; groups: median [Q1, Q3] over their pareto runs)"
+    )
+    table = Table(title=escape(title), header_style="bold")
+    table.add_column("")
+    table.add_column("unit")
+    groups = fronts["groups"]
+    for g in groups:
+        table.add_column(g["label"], justify="right")
+    runs = {g["label"]: [r for r in fronts["runs"] if r["group"] == g["label"]] for g in groups}
+
+    def row(name: str, unit: str, cell: Any) -> None:
+        table.add_row(name, unit, *(cell(g) for g in groups))
+
+    row("Pareto runs", "", lambda g: f"{g['pareto_runs']} of {g['runs']}")
+    if not fronts["comparable"]:
+        row("Metrics", "", lambda g: ", ".join(runs[g["label"]][0]["metrics"]))
+    row("Search hypervolume", "-", lambda g: _cell(g["search_hypervolume"], g["pareto_runs"]))
+    row(
+        "Validated hypervolume",
+        "-",
+        lambda g: _cell(g["validated_hypervolume"], g["validated_runs"]),
+    )
+    row(
+        "Standard on validated front",
+        "",
+        lambda g: (
+            f"{g['standard_on_front']['runs']} of {g['standard_on_front']['of']} runs"
+            if g["standard_on_front"]["of"]
+            else "-"
+        ),
+    )
+    return table

@@ -1,7 +1,8 @@
 """``roachevo compare``: runs and groups of runs (seeds of one method) side by side.
 
 Records only; tables are drawn by the command, figures by :mod:`roachevo.report.curves`,
-warnings by :mod:`roachevo.report.compare_notes`. Each argument is a run directory, a
+warnings by :mod:`roachevo.report.compare_notes`, pareto runs' hypervolumes and fronts by
+:mod:`roachevo.report.compare_fronts`. Each argument is a run directory, a
 directory of run directories or a glob; each becomes a :class:`Group`. Databases are opened
 read-only, so a run being written can be compared (its finished generations count).
 
@@ -22,6 +23,8 @@ Mann-Whitney U test and Cliff's delta (see ``docs/compare.md``).
   ``validation`` and the versions on runs, ``search_objective`` / ``validated_objective``
   spreads on groups, ``within_noise`` on pairs, ``mixed_versions`` at the top, ``validated``
   on curves; the scenario gains the ``conditions`` and ``metrics`` sections.
+- ``roachevo-compare/3``: ``fronts`` at the top (null without a pareto run): hypervolumes
+  per group, run and pair (:mod:`roachevo.report.compare_fronts`).
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ import yaml
 
 from roachevo.design.record import PRIMITIVES
 from roachevo.report import stats
+from roachevo.report.compare_fronts import FrontComparison, RunFront, front_comparison, load_front
 from roachevo.report.compare_notes import (
     SCENARIO_SECTIONS,
     VERSION_KEYS,
@@ -51,7 +55,7 @@ from roachevo.report.curves import CurveRecord, RunCurve, curve_records
 from roachevo.report.summary import validated_best
 from roachevo.store import GenerationRow, RunDir, is_run_dir
 
-FORMAT = "roachevo-compare/2"  # schema version of comparison.json; the history is above
+FORMAT = "roachevo-compare/3"  # schema version of comparison.json; the history is above
 PARAMETERS = (
     ("height", "Height", "m"),
     ("width", "Width", "m"),
@@ -93,10 +97,11 @@ class RunRecord:
     metrics_version: int
     seed_scheme: int
     curve: RunCurve
+    front: RunFront | None = None  # a pareto run's final fronts
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-friendly form (the curve and scenario are reported elsewhere)."""
-        skip = {"curve", "scenario"}
+        """JSON-friendly form (the curve, scenario and front are reported elsewhere)."""
+        skip = {"curve", "scenario", "front"}
         return {k: v for k, v in self.__dict__.items() if k not in skip}
 
 
@@ -129,6 +134,7 @@ class Comparison:
     notes: list[str]
     curves: list[CurveRecord]
     mixed_versions: dict[str, Any] | None = None
+    fronts: FrontComparison | None = None  # pareto runs' hypervolumes and overlay
 
     def as_dict(self) -> dict[str, Any]:
         data = {
@@ -140,6 +146,7 @@ class Comparison:
             "mixed_versions": self.mixed_versions,
             "notes": self.notes,
             "curves": [c.as_dict() for c in self.curves],
+            "fronts": self.fronts.section if self.fronts is not None else None,
         }
         return stats.json_ready(data)
 
@@ -253,10 +260,11 @@ def load_run(path: Path) -> RunRecord:
     spec = _scenario(run)
     status = _status(run, manifest)
     with run.database(readonly=True) as db:
-        rows = db.generations()
+        rows, fronts = db.generations(), db.fronts()
     if not rows:
         raise NoGenerations(f"{path}: no finished generation yet (status {status})")
-    validation = _validation(run.load_validation())
+    held_out = run.load_validation()
+    validation = _validation(held_out)
     final, standard, best = _finals(rows, validation)
     optimiser, seed = spec.get("optimiser"), spec.get("seed")
     versions = run.versions()
@@ -280,6 +288,7 @@ def load_run(path: Path) -> RunRecord:
         metrics_version=versions["metrics_version"],
         seed_scheme=versions["seed_scheme"],
         curve=_curve(rows, final if validation is not None and math.isfinite(final) else None),
+        front=load_front(fronts, held_out),
     )
 
 
@@ -370,17 +379,20 @@ def pair_comparison(a: Group, b: Group) -> dict[str, Any]:
 
 
 def build_comparison(arguments: Sequence[str]) -> Comparison:
-    """Read every argument's runs and compute every table, statistic and curve record."""
+    """Read every argument's runs and compute every table, statistic and curve record (and,
+    for pareto runs, the hypervolumes and the fronts' overlay)."""
     if not arguments:
         raise CompareError("give at least one run directory or group of runs")
     groups = _unique_labels([load_group(a) for a in arguments])
     scenario = scenario_differences(groups)
+    fronts = front_comparison(groups)
     return Comparison(
         groups=groups,
         summaries=[group_summary(g) for g in groups],
         pairs=[pair_comparison(a, b) for a, b in combinations(groups, 2)],
         scenario=scenario,
-        notes=comparison_notes(groups, scenario),
+        notes=comparison_notes(groups, scenario) + (fronts.notes if fronts else []),
         curves=curve_records({g.label: [r.curve for r in g.runs] for g in groups}),
         mixed_versions=mixed_versions(groups),
+        fronts=fronts,
     )

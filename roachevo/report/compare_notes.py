@@ -8,7 +8,9 @@ objects of a comparison:
   (``metrics_version`` / ``seed_scheme`` of their manifests; roachevo 0.1 runs are 1 and 1);
 - :func:`source_label`: "validated objective", "search objective", or how a set of runs mixes
   them;
-- :func:`comparison_notes`: every warning, one line each.
+- :func:`comparison_notes`: every warning, one line each;
+- :func:`front_notes`: the warnings about pareto runs' fronts and hypervolumes
+  (:mod:`roachevo.report.compare_fronts`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import os
 import re
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
+
+from roachevo.sim.metrics import METRIC_UNITS
 
 if TYPE_CHECKING:
     from roachevo.report.compare import Group, RunRecord
@@ -185,4 +189,44 @@ def comparison_notes(groups: Sequence[Group], scenario: dict[str, Any]) -> list[
     paths = [os.path.realpath(r.path) for g in groups for r in g.runs]
     if len(set(paths)) < len(paths):
         notes.append("some runs belong to more than one group")
+    return notes
+
+
+def _reference_text(metrics: Sequence[str], reference: Sequence[float]) -> str:
+    return ", ".join(
+        f"{m} {v:.4g} [{METRIC_UNITS.get(m, '-')}]" for m, v in zip(metrics, reference, strict=True)
+    )
+
+
+def front_notes(section: dict[str, Any], without_front: Sequence[str]) -> list[str]:
+    """Warnings about the fronts section of compare (``compare_fronts.front_comparison``):
+    metrics that differ, references that differ (hypervolumes recomputed), groups with
+    runs that have no front."""
+    notes: list[str] = []
+    runs = section["runs"]
+    if not section["comparable"]:
+        sets = sorted({", ".join(r["metrics"]) for r in runs})
+        notes.append(
+            f"the pareto runs trade off different metrics ({'; '.join(sets)}): their "
+            "hypervolumes do not compare, so no pair of hypervolumes is tested"
+        )
+    if section["recomputed"]:
+        by: dict[str, list[str]] = {}
+        for r in runs:
+            by.setdefault(_reference_text(r["metrics"], r["reference"]), []).append(r["name"])
+        listed = "; ".join(f"{ref} ({_names(names)})" for ref, names in by.items())
+        common = _reference_text(section["metrics"], section["reference"])
+        notes.append(
+            f"the pareto runs have different hypervolume reference points ({listed}): every "
+            "hypervolume here is recomputed from its run's stored front members under the "
+            f"common reference {common} (the componentwise maximum), so it differs from the "
+            "one the run itself reports"
+        )
+    for group in section["groups"]:
+        if group["pareto_runs"] < group["runs"]:
+            notes.append(
+                f"{group['label']}: {group['pareto_runs']} of its {group['runs']} runs are "
+                "pareto runs; its hypervolumes are theirs"
+            )
+    notes.extend(f"{label}: no pareto run, so no front or hypervolume" for label in without_front)
     return notes

@@ -47,7 +47,7 @@ def point(metrics: dict[str, Any] | None, names: Sequence[str]) -> np.ndarray | 
     return values if np.isfinite(values).all() else None
 
 
-def _stack(points: Sequence[np.ndarray], k: int) -> np.ndarray:
+def _stack(points: Sequence[np.ndarray] | np.ndarray, k: int) -> np.ndarray:
     return np.array(points, dtype=float).reshape(-1, k)
 
 
@@ -148,8 +148,8 @@ def front_records(
     searched = [(r.generation, point(r.metrics, metrics)) for r in rows if r.role == "search"]
     ok = [(g, p) for g, p in searched if p is not None]
     points = _stack([p for _, p in ok], k)
-    members = [(m["generation"], point(m["metrics"], metrics)) for m in last.members]
-    members = sorted(((g, p) for g, p in members if p is not None), key=lambda gp: gp[1][0])
+    found = [(m["generation"], point(m["metrics"], metrics)) for m in last.members]
+    members = sorted(((g, p) for g, p in found if p is not None), key=lambda gp: gp[1][0])
     front = _stack([p for _, p in members], k)
     validated = _validated_points(validation, metrics)
     markers = _markers(rows, validation, metrics)
@@ -349,7 +349,7 @@ def plot_hypervolume(records: HypervolumeRecords, out: Path, title: str) -> Path
     return _save(fig, out)
 
 
-def plot_overlay(records: OverlayRecords, out: Path, title: str = "final fronts") -> Path:
+def plot_overlay(records: OverlayRecords, out: Path, title: str = "Final fronts") -> Path:
     """Each group's final search fronts (one staircase per run, in the group's colour) and
     its runs' validated fronts (diamonds), closed at the common reference (grey +)."""
     k = len(records.metrics)
@@ -369,5 +369,8 @@ def plot_overlay(records: OverlayRecords, out: Path, title: str = "final fronts"
         ax.set_ylabel(metric_label(records.metrics[y]))
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize="small", loc="best")
-    fig.suptitle(f"{title} (lower is better; search episodes unless validated)")
+    fig.suptitle(
+        f"{title}: search fronts (lines, search episodes), validated fronts (diamonds, "
+        "held-out means); lower is better"
+    )
     return _save(fig, out)

@@ -153,8 +153,8 @@ def _figures(
         draw("validation", figures.plot_validation, held_out, f"{spec.name}: validated objective")
     if not fronts:
         return made, tradeoff, None
-    drawn, records = _front_figures(fronts, rows, validation, out, formats, spec.name)
-    return {**made, **drawn}, tradeoff, records
+    drawn, front = _front_figures(fronts, rows, validation, out, formats, spec.name)
+    return {**made, **drawn}, tradeoff, front
 
 
 def build_report(
@@ -318,7 +318,7 @@ def _standard_position(front: front_figures.FrontRecords, validation: dict[str, 
     standard = front.markers.get("standard leg (search)")
     if standard is None:
         return "Standard leg: no successful search evaluation of it is stored."
-    k = dominated_by(standard, front.front)
+    k = dominated_by(standard.tolist(), front.front)
     where = (
         "no member of the final search front dominates it"
         if k == 0
