@@ -149,3 +149,29 @@ def test_variation_study_validates_every_run_on_the_same_held_out_episodes(tmp_p
         assert set(entry["search_best"]["vs_standard"]) >= {"difference", "ci", "p", "verdict"}
         confirmed, searched = entry["confirm_search_best"], entry["search_best"]
         assert confirmed["search_objective"] == searched["search_objective"]
+
+
+def test_optimisers_bench_compares_at_equal_budget_and_reprints_its_json(tmp_path) -> None:
+    out_file = tmp_path / "optimisers.json"
+    out = _bench("optimisers.py", "--quick", "--out", str(out_file))
+    import json
+
+    data = json.loads(out_file.read_text())
+    runs = data["runs"]["flat"]
+    assert [r["label"] for r in runs] == ["hill_climb", "cmaes", "nsga2"]
+    assert {r["evaluations"] for r in runs} == {4}  # equal budget: 1 x 1 x 4
+    assert [r["restart"] for r in runs] == ["per_generation", "never", "never"]
+    assert not data["partial"] and data["done"] == data["planned"] == 3
+    for run in runs[:2]:
+        best = run["trace"][-1][1]  # the trace ends at the best, rounded to 6 digits
+        assert run["search_objective"] == pytest.approx(best, abs=1e-6)
+        assert run["validated"]["objective"] > 0 and run["validated"]["search_rank"] >= 1
+        assert run["standard_validated"] == runs[0]["standard_validated"]  # same episodes
+    front = runs[2]
+    assert 0.0 <= front["search_hypervolume"] <= 1.0
+    assert 0.0 <= front["validated_hypervolume"] <= 1.0
+    assert front["hypervolume_trace"][-1] == front["search_hypervolume"]
+    assert "| hill_climb | per_generation |" in out and "| nsga2 | never |" in out
+    assert "not tested (1 seeds)" in out  # one seed gives no verdict
+    reprinted = _bench("optimisers.py", "--summary", str(out_file))
+    assert reprinted.strip() == out.strip().split("\n", 3)[3].strip()

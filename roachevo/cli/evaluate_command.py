@@ -67,7 +67,7 @@ def evaluate(
     CI, paired t-test p, verdict better / worse / within noise) is printed.
     """
     try:
-        spec = load_spec(spec_path, overrides=set_ or []).spec
+        spec = _with_reference(load_spec(spec_path, overrides=set_ or [])).spec
         chosen = _design(spec, design, pick)
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
@@ -219,6 +219,16 @@ def print_episode_report(spec: Any, report: dict[str, Any], labels: list[str]) -
         err.print(_objective_line(label, stats, spec.evaluation.aggregate), markup=False)
     if report["vs_standard"] is not None:
         err.print(_paired_line(labels[0], report["vs_standard"]), markup=False)
+
+
+def _with_reference(loaded: Any) -> Any:
+    """A pareto spec's reference point resolved, as a run would (twice the standard leg)."""
+    from roachevo.runs.reference import ReferencePointError, resolve_reference
+
+    try:
+        return resolve_reference(loaded)
+    except ReferencePointError as exc:
+        raise fail([str(exc)], code=1) from None
 
 
 def _design(spec: Any, source: str, pick: str | None = None) -> Any:

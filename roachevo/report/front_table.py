@@ -80,6 +80,10 @@ def front_design_table(summary: dict[str, Any]) -> Table:
     return table
 
 
+def _dominated(k: int) -> str:
+    return f"dominated by {k} design{'s' if k != 1 else ''}"
+
+
 def standard_sentence(summary: dict[str, Any]) -> str:
     """Where the standard leg stands against the front, in one sentence."""
     details = summary["front_details"]
@@ -88,14 +92,14 @@ def standard_sentence(summary: dict[str, Any]) -> str:
         return "standard leg: no successful evaluation to place against the front"
     k = standard["dominated_by"]
     if details["source"] == "validated":
-        where = "on the front" if standard["on_front"] else f"dominated by {k} designs"
+        where = "on the front" if standard["on_front"] else _dominated(k)
         n = details["episodes"]
         beyond = standard.get("dominating_beyond_noise") or 0
         return (
             f"standard leg: {where} (validated, means over {n} held-out episodes); {beyond} "
             "design(s) beat it on every metric beyond noise (paired 95 % CI clear of 0)"
         )
-    where = "on the front" if k == 0 else f"dominated by {k} designs"
+    where = "on the front" if k == 0 else _dominated(k)
     return (
         f"standard leg: {where} of the search (its last search-stage evaluation; search "
         "metrics, not validated)"
