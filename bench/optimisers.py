@@ -73,7 +73,24 @@ OWN = ("reinforce", "actor_critic", "hill_climb", "genetic", "reinforce/never")
 REFERENCES = ("cmaes", "tpe")
 FRONT_OWN, FRONT_REFERENCES = "reinforce/parego", ("nsga2", "motpe")
 MIN_SEEDS = 3  # fewer seeds give no IQR worth the name: no verdict
+METRICS = ("deviation", "cost_of_transport")  # kept of each validated best [m], [-]
 WITHIN = 0.01  # "reached" = within 1 % of the scenario's best search objective
+# The default budget, chosen from measured cost (docs/method.md, "Optimiser quality at equal
+# budget"): 8 x 4 x 4 = 128 evaluations of 1 episode per run, 130 runs in about 85 minutes on
+# one shared core. The same at 16 x 4 x 5 x 2 episodes took 84 s (flat) and 171 s (hills) per
+# run, and 305 s for gp on flat ground: over 5 hours in all.
+DEFAULTS: dict[str, Any] = {
+    "seeds": 5,
+    "generations": 4,
+    "population": 8,
+    "iterations": 4,
+    "episodes": 1,
+    "top_k": 3,
+    "front_top_k": 4,
+    "validation_episodes": 16,
+    "scenarios": sorted(SCENARIOS),
+    "optimisers": list(ENTRIES),
+}
 QUICK = {
     "seeds": 1,
     "generations": 1,
@@ -176,6 +193,8 @@ def record(run: RunDir, label: str, wall: float) -> dict[str, Any]:
             "ci": picked.get("ci"),
             "failures": picked.get("failures"),
             "search_rank": None if best is None else best + 1,
+            "metrics": {m: picked.get("metrics", {}).get(m) for m in METRICS},
+            "search_best_objective": designs[0]["objective"] if len(designs) > 1 else None,
             "vs_standard": {k: vs.get(k) for k in ("difference", "ci", "p", "verdict")},
         },
         "standard_validated": designs[-1]["objective"] if designs else None,
@@ -423,19 +442,7 @@ def parse_args() -> argparse.Namespace:
         "--summary", type=Path, default=None, help="Only print the tables of a saved JSON."
     )
     args = parser.parse_args()
-    defaults: dict[str, Any] = {
-        "seeds": 5,
-        "generations": 5,
-        "population": 16,
-        "iterations": 4,
-        "episodes": 2,
-        "top_k": 3,
-        "front_top_k": 6,
-        "validation_episodes": 16,
-        "scenarios": sorted(SCENARIOS),
-        "optimisers": list(ENTRIES),
-    }
-    preset = {**defaults, **(QUICK if args.quick else {})}
+    preset = {**DEFAULTS, **(QUICK if args.quick else {})}
     for key, value in preset.items():
         if getattr(args, key) is None:
             setattr(args, key, value)
