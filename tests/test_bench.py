@@ -129,7 +129,11 @@ def test_variation_bench_prints_rates_and_the_ratio() -> None:
     assert nominal[2] == robust[2]  # the same episodes: random search, same seed
     rates = [float(nominal[4]), float(robust[4])]
     shown = float(ratio[-4].rstrip("x"))
-    assert shown == pytest.approx(rates[1] / rates[0], abs=0.006)
+    # the rates are printed rounded: the ratio of the unrounded ones lies within these bounds
+    half = [0.5 * 10.0 ** -len(v.partition(".")[2]) for v in (nominal[4], robust[4])]
+    low = (rates[1] - half[1]) / (rates[0] + half[0])
+    high = (rates[1] + half[1]) / (rates[0] - half[0])
+    assert low - 0.006 <= shown <= high + 0.006
 
 
 def test_variation_study_validates_every_run_on_the_same_held_out_episodes(tmp_path) -> None:
