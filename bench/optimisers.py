@@ -217,7 +217,7 @@ def record(run: RunDir, label: str, wall: float) -> dict[str, Any]:
 
 
 # -- statistics and tables ------------------------------------------------------------------
-def quartiles(values: list[float]) -> tuple[float, float, float] | None:
+def quartiles(values: list[float | None]) -> tuple[float, float, float] | None:
     """(Q1, median, Q3) of the finite values (numpy's linear interpolation), None if none."""
     import numpy as np
 
@@ -320,17 +320,33 @@ def front_table(scenario: str, entries: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def _compare(
-    groups: dict[str, list[dict[str, Any]]], key: Any, mine: str, other: str, lower: bool
-) -> str:
-    """Difference of medians ``mine - other`` and its verdict (fewer than 3 seeds: untested)."""
-    values = [[key(r) for r in groups[label]] for label in (mine, other)]
-    a, b = quartiles(values[0]), quartiles(values[1])
-    if a is None or b is None:
+def _values(groups: dict[str, list[dict[str, Any]]], label: str, key: Any) -> dict[int, Any]:
+    return {r["seed"]: key(r) for r in groups[label]}
+
+
+def _iqr_compare(a: dict[int, Any], b: dict[int, Any], lower: bool) -> str:
+    """Difference of medians ``a - b`` and its IQR verdict (fewer than 3 seeds: untested)."""
+    qa, qb = quartiles(list(a.values())), quartiles(list(b.values()))
+    if qa is None or qb is None:
         return "-"
-    seeds = min(len(v) for v in values)
-    word = verdict(a, b, lower) if seeds >= MIN_SEEDS else f"not tested ({seeds} seeds)"
-    return f"{a[1] - b[1]:+.4f} {word}"
+    seeds = min(len(a), len(b))
+    word = verdict(qa, qb, lower) if seeds >= MIN_SEEDS else f"not tested ({seeds} seeds)"
+    return f"{qa[1] - qb[1]:+.4f} {word}"
+
+
+def _paired(a: dict[int, Any], b: dict[int, Any]) -> str:
+    """Mean of the per-seed differences ``a - b`` with its 95 % t-interval: runs of one seed
+    met the same held-out episodes, so this removes how hard each seed's episodes were."""
+    from roachevo.evolve.validation import t_interval
+
+    diffs = [a[k] - b[k] for k in sorted(set(a) & set(b)) if a[k] is not None and b[k] is not None]
+    if not diffs:
+        return "-"
+    ci = t_interval(diffs)
+    mean = sum(diffs) / len(diffs)
+    if ci is None:
+        return f"{mean:+.4f}"
+    return f"{mean:+.4f} [{ci[0]:+.4f}, {ci[1]:+.4f}]"
 
 
 def _validated(r: dict[str, Any]) -> float | None:
@@ -345,6 +361,10 @@ def _validated_hv(r: dict[str, Any]) -> float | None:
     return r["validated_hypervolume"]
 
 
+def _searched_hv(r: dict[str, Any]) -> float | None:
+    return r["search_hypervolume"]
+
+
 def best_own(groups: dict[str, list[dict[str, Any]]]) -> str | None:
     """roachevo's own method with the lowest median validated objective."""
     own = [k for k in OWN if k in groups]
@@ -356,34 +376,36 @@ def best_own(groups: dict[str, list[dict[str, Any]]]) -> str | None:
     return min(own, key=median) if own else None
 
 
-def verdict_cells(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
-    """One scenario's verdict cells (see :func:`verdict_rows`)."""
+def comparisons(groups: dict[str, list[dict[str, Any]]]) -> list[tuple[str, str, bool]]:
+    """(mine, theirs, front?) pairs that the verdicts compare, where both ran."""
     best = best_own(groups)
-    cells = [best or "-"]
-    for ref in REFERENCES:
-        if best is None or ref not in groups:
-            cells.append("-")
-            continue
-        held = _compare(groups, _validated, best, ref, True)
-        cells.append(f"{held} / {_compare(groups, _searched, best, ref, True)}")
-    for ref in FRONT_REFERENCES:
-        ok = FRONT_OWN in groups and ref in groups
-        cells.append(_compare(groups, _validated_hv, FRONT_OWN, ref, False) if ok else "-")
-    return cells
+    pairs = [(best, ref, False) for ref in REFERENCES if best is not None and ref in groups]
+    if FRONT_OWN in groups:
+        pairs += [(FRONT_OWN, ref, True) for ref in FRONT_REFERENCES if ref in groups]
+    return pairs
 
 
 def verdict_rows(results: dict[str, Any]) -> list[str]:
     """roachevo's best method (median validated objective) against CMA-ES and TPE, and
-    REINFORCE with ParEGO against NSGA-II and MOTPE (validated hypervolume)."""
+    REINFORCE with ParEGO against NSGA-II and MOTPE (hypervolume, higher is better)."""
     lines = [
-        "| scenario | roachevo's best (validated) | vs cmaes: validated / search | "
-        "vs tpe: validated / search | reinforce/parego vs nsga2 (validated HV) | "
-        "vs motpe (validated HV) |",
+        "| scenario | comparison | measure | validated: difference of medians, verdict | "
+        "validated: paired by seed, mean [95 % CI] | search: difference of medians, verdict |",
         "|---|---|---|---|---|---|",
     ]
     for scenario in results.get("scenarios", []):
-        cells = verdict_cells(_by_label(results["runs"].get(scenario, [])))
-        lines.append(f"| {scenario} | " + " | ".join(cells) + " |")
+        groups = _by_label(results["runs"].get(scenario, []))
+        for mine, theirs, front in comparisons(groups):
+            held, search = (_validated_hv, _searched_hv) if front else (_validated, _searched)
+            a, b = _values(groups, mine, held), _values(groups, theirs, held)
+            sa, sb = _values(groups, mine, search), _values(groups, theirs, search)
+            who = mine if front else f"{mine} (roachevo's best)"
+            lines.append(
+                f"| {scenario} | {who} vs {theirs} | "
+                f"{'hypervolume [-]' if front else 'objective'} | "
+                f"{_iqr_compare(a, b, not front)} | {_paired(a, b)} | "
+                f"{_iqr_compare(sa, sb, not front)} |"
+            )
     return lines
 
 
@@ -393,8 +415,8 @@ def summary_tables(results: dict[str, Any]) -> str:
     budget = s["generations"] * s["population"] * s["iterations"]
     lines = [
         f"Budget: {s['generations']} generations x {s['iterations']} iterations x "
-        f"{s['population']} designs = {budget} evaluations per run, {s['episodes']} episodes "
-        f"each; validation: top {s['top_k']} (fronts: {s['front_top_k']}) on "
+        f"{s['population']} designs = {budget} evaluations per run, {s['episodes']} "
+        f"episode(s) each; validation: top {s['top_k']} (fronts: {s['front_top_k']}) on "
         f"{s['validation_episodes']} held-out episodes; {s['seeds']} seeds; serial, one core. "
         "Cells: median [Q1, Q3] over seeds.",
         "",
@@ -413,7 +435,7 @@ def summary_tables(results: dict[str, Any]) -> str:
         for rows in fronts:
             lines += [*rows, ""] if rows else []
     lines += [
-        "Verdicts (difference of medians; 'within noise' when the IQRs overlap):",
+        "Verdicts ('ahead' / 'behind' when the IQRs do not overlap, else 'within noise'):",
         "",
         *verdict_rows(results),
     ]
