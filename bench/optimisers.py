@@ -71,6 +71,7 @@ ENTRIES: dict[str, tuple[str, str | None, bool]] = {
 # restarts; "random" is the floor, not a method.
 OWN = ("reinforce", "actor_critic", "hill_climb", "genetic", "reinforce/never")
 REFERENCES = ("cmaes", "tpe")
+RESTARTS = (("cmaes/per_generation", "cmaes"), ("reinforce/never", "reinforce"))  # restart effect
 FRONT_OWN, FRONT_REFERENCES = "reinforce/parego", ("nsga2", "motpe")
 MIN_SEEDS = 3  # fewer seeds give no IQR worth the name: no verdict
 METRICS = ("deviation", "cost_of_transport")  # kept of each validated best [m], [-]
@@ -260,8 +261,14 @@ def _by_label(entries: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
     return out
 
 
-def _reach_cell(runs: list[dict[str, Any]], target: float) -> str:
-    hits = [reach(r["trace"], target) for r in runs]
+def _within(best: float) -> float:
+    return best + WITHIN * abs(best)
+
+
+def _reach_cell(runs: list[dict[str, Any]], targets: dict[int, float]) -> str:
+    """Median over seeds of the evaluations to reach the seed's target ("never" counts as
+    infinite), and how many seeds reached it."""
+    hits = [reach(r["trace"], targets[r["seed"]]) for r in runs]
     ordered = sorted(math.inf if h is None else h for h in hits)
     mid = len(ordered) // 2
     median = ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2
@@ -270,19 +277,27 @@ def _reach_cell(runs: list[dict[str, Any]], target: float) -> str:
 
 
 def weighted_table(scenario: str, entries: list[dict[str, Any]]) -> list[str]:
-    """One scenario's single-objective rows."""
+    """One scenario's single-objective rows. The second reach column's target is the lowest
+    search objective of any optimiser run with the same seed: under common random numbers those
+    runs met the same episode conditions, iteration by iteration."""
     groups = {k: v for k, v in _by_label(entries).items() if not ENTRIES[k][2]}
     if not groups:
         return []
-    best = min(r["search_objective"] for runs in groups.values() for r in runs)
-    target = best + WITHIN * abs(best)
+    runs_all = [r for runs in groups.values() for r in runs]
+    best = min(r["search_objective"] for r in runs_all)
+    scenario_target = {r["seed"]: _within(best) for r in runs_all}
+    seed_target: dict[int, float] = {}
+    for r in runs_all:
+        seed_target[r["seed"]] = min(seed_target.get(r["seed"], math.inf), r["search_objective"])
+    seed_target = {k: _within(v) for k, v in seed_target.items()}
     lines = [
         f"**{scenario}** (lowest search objective of any run: {best:.4f}; "
-        f"target within 1 %: {target:.4f})",
+        f"target within 1 %: {_within(best):.4f})",
         "",
         "| optimiser | restart | search objective | validated objective | "
-        "validated best vs standard (better/worse of seeds) | evaluations to within 1 % |",
-        "|---|---|---|---|---|---|",
+        "validated best vs standard (better/worse of seeds) | evaluations to within 1 % "
+        "of the scenario's best (seeds reaching) | the same, of the seed's best |",
+        "|---|---|---|---|---|---|---|",
     ]
     for label, runs in groups.items():
         verdicts = [r["validated"]["vs_standard"]["verdict"] for r in runs]
@@ -291,7 +306,7 @@ def weighted_table(scenario: str, entries: list[dict[str, Any]]) -> list[str]:
             f"{_fmt(quartiles([r['search_objective'] for r in runs]))} | "
             f"{_fmt(quartiles([r['validated']['objective'] for r in runs]))} | "
             f"{verdicts.count('better')}/{verdicts.count('worse')} of {len(runs)} | "
-            f"{_reach_cell(runs, target)} |"
+            f"{_reach_cell(runs, scenario_target)} | {_reach_cell(runs, seed_target)} |"
         )
     return lines
 
@@ -377,9 +392,12 @@ def best_own(groups: dict[str, list[dict[str, Any]]]) -> str | None:
 
 
 def comparisons(groups: dict[str, list[dict[str, Any]]]) -> list[tuple[str, str, bool]]:
-    """(mine, theirs, front?) pairs that the verdicts compare, where both ran."""
+    """(mine, theirs, front?) pairs that the verdicts compare, where both ran: roachevo's best
+    against CMA-ES and TPE, each restart against the default one, ParEGO against NSGA-II and
+    MOTPE."""
     best = best_own(groups)
     pairs = [(best, ref, False) for ref in REFERENCES if best is not None and ref in groups]
+    pairs += [(a, b, False) for a, b in RESTARTS if a in groups and b in groups]
     if FRONT_OWN in groups:
         pairs += [(FRONT_OWN, ref, True) for ref in FRONT_REFERENCES if ref in groups]
     return pairs
@@ -399,7 +417,8 @@ def verdict_rows(results: dict[str, Any]) -> list[str]:
             held, search = (_validated_hv, _searched_hv) if front else (_validated, _searched)
             a, b = _values(groups, mine, held), _values(groups, theirs, held)
             sa, sb = _values(groups, mine, search), _values(groups, theirs, search)
-            who = mine if front else f"{mine} (roachevo's best)"
+            own = not front and (mine, theirs) not in RESTARTS
+            who = f"{mine} (roachevo's best)" if own else mine
             lines.append(
                 f"| {scenario} | {who} vs {theirs} | "
                 f"{'hypervolume [-]' if front else 'objective'} | "

@@ -41,7 +41,7 @@ _COMPLETE, _FAIL = "complete", "fail"
 def _optuna() -> Any:
     import optuna  # imported here: about 0.5 s, and only these samplers need it
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)  # no per-trial logs, no greenlet hint
     return optuna
 
 
