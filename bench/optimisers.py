@@ -19,7 +19,7 @@ evaluation had) and of the validated objective (the validated best's held-out me
 any optimiser found on the scenario, and for fronts the search and validated hypervolume [-].
 The verdicts compare roachevo's best method with CMA-ES and TPE by IQR overlap (module
 ``verdict``). The compact result goes to ``--out`` (JSON); docs/method.md quotes it. Run from
-the repository root, on one core (serial backend; about 85 minutes at the defaults)::
+the repository root, on one core (serial backend; 62 minutes at the defaults, measured)::
 
     OMP_NUM_THREADS=1 python bench/optimisers.py --out docs/data/optimisers.json
     python bench/optimisers.py --summary docs/data/optimisers.json   # only the tables
@@ -77,9 +77,9 @@ MIN_SEEDS = 3  # fewer seeds give no IQR worth the name: no verdict
 METRICS = ("deviation", "cost_of_transport")  # kept of each validated best [m], [-]
 WITHIN = 0.01  # "reached" = within 1 % of the scenario's best search objective
 # The default budget, chosen from measured cost (docs/method.md, "Optimiser quality at equal
-# budget"): 8 x 4 x 4 = 128 evaluations of 1 episode per run, 130 runs in about 85 minutes on
-# one shared core. The same at 16 x 4 x 5 x 2 episodes took 84 s (flat) and 171 s (hills) per
-# run, and 305 s for gp on flat ground: over 5 hours in all.
+# budget"): 8 x 4 x 4 = 128 evaluations of 1 episode per run; the 130 runs took 62 minutes on
+# one core of a shared 2-core machine. 16 x 4 x 5 evaluations of 2 episodes took 84 s (flat)
+# and 171 s (hills) per run, and 305 s for gp on flat ground: over 5 hours in all.
 DEFAULTS: dict[str, Any] = {
     "seeds": 5,
     "generations": 4,
@@ -530,6 +530,17 @@ def _progress(start: float, scenario: str, entry: dict[str, Any]) -> None:
     )
 
 
+def compact(value: Any) -> Any:
+    """``value`` with every float rounded to 6 significant digits (the JSON stays small)."""
+    if isinstance(value, float):
+        return float(f"{value:.6g}") if math.isfinite(value) else value
+    if isinstance(value, dict):
+        return {k: compact(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [compact(v) for v in value]
+    return value
+
+
 def _save(results: dict[str, Any], out: Path | None, start: float, partial: bool) -> None:
     results["done"] = sum(len(v) for v in results["runs"].values())
     results["partial"] = partial
@@ -537,7 +548,8 @@ def _save(results: dict[str, Any], out: Path | None, start: float, partial: bool
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = out.with_suffix(".tmp")
-        tmp.write_text(json.dumps(results, separators=(",", ":"), sort_keys=True) + "\n")
+        text = json.dumps(compact(results), separators=(",", ":"), sort_keys=True)
+        tmp.write_text(text + "\n")
         tmp.replace(out)
 
 
