@@ -324,3 +324,22 @@ def test_evaluate_resolves_a_pareto_specs_reference_like_a_run() -> None:
         [data["metrics"][m] / r for m, r in zip(spec.objective.metrics, reference, strict=True)]
     )
     assert data["objective"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_penalised_designs_never_enter_the_front(tmp_path: Path) -> None:
+    extra = [
+        "--set",
+        "constraints.infeasible=penalty",
+        "--set",
+        "constraints.max_leg_mass_ratio=0.05",
+    ]
+    extra += ["--set", "optimiser.kind=reinforce", "--set", "validation.episodes=0"]
+    result = cli("run", PARETO, "--runs-dir", str(tmp_path), "--name", "pen", *TINY, *extra)
+    assert result.exit_code == 0, result.output
+    with RunDir.open(tmp_path / "pen").database(readonly=True) as db:
+        rows = db.evaluations(role="search")
+        fronts = db.fronts()
+    assert any(not r.feasible for r in rows)  # the search did meet infeasible designs
+    feasible = {json.dumps(r.design, sort_keys=True) for r in rows if r.feasible}
+    for front in fronts:
+        assert {json.dumps(m["design"], sort_keys=True) for m in front.members} <= feasible

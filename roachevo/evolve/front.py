@@ -9,8 +9,11 @@ measured against (1, ..., 1), so 1.0 would be a design with every metric 0 and 0
 that nowhere beats the reference; it is a fraction of the box [0, reference] [-].
 
 For an optimiser that learns from one number, a generation's scores are ParEGO's augmented
-Chebyshev values under a weight vector drawn from ``(SCALARISATION, generation)`` (Knowles 2006):
-each generation of Algorithm 2 then pulls towards another part of the front.
+Chebyshev values (``roachevo.optim.pareto.chebyshev``, computed in the loop) under the weight
+vector :func:`generation_weights` draws from ``(SCALARISATION, generation)`` (Knowles 2006):
+each generation of Algorithm 2 then pulls towards another part of the front. Under
+``constraints.infeasible: penalty`` the penalty is added to every normalised metric, and a
+penalised (infeasible) design never enters the archive.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from roachevo.optim.pareto import chebyshev, hypervolume, non_dominated, simplex_weights
+from roachevo.optim.pareto import hypervolume, non_dominated, simplex_weights
 from roachevo.seeding import SCALARISATION, rng_for
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.search import ParetoObjective
@@ -47,16 +50,6 @@ def generation_weights(seed: int, generation: int, k: int) -> np.ndarray:
     return simplex_weights(rng_for(seed, SCALARISATION, generation), k)
 
 
-def scores(
-    objective: ParetoObjective, weights: np.ndarray, results: Sequence[Evaluation]
-) -> list[float]:
-    """The Chebyshev scores a single-objective optimiser is told (inf when failed)."""
-    return [
-        chebyshev(normalised(objective, r.metrics), weights.tolist()) if r.ok else float("inf")
-        for r in results
-    ]
-
-
 class FrontArchive:
     """The running non-dominated set; :meth:`state` / :meth:`load` resume it exactly."""
 
@@ -66,7 +59,7 @@ class FrontArchive:
 
     def update(self, entries: Sequence[tuple[int, int, int, Any, Evaluation]]) -> None:
         """Add ``(generation, iteration, candidate, genome, evaluation)`` entries and keep
-        only the non-dominated ones (failed evaluations never enter)."""
+        only the non-dominated ones (failed and infeasible evaluations never enter)."""
         new = [
             {
                 "generation": g,
@@ -78,7 +71,7 @@ class FrontArchive:
                 "metrics": dict(result.metrics),
             }
             for g, i, c, genome, result in entries
-            if result.ok
+            if result.ok and result.feasibility.feasible  # a penalised design never enters
         ]
         pool = self.members + new
         keep = non_dominated([self._point(m) for m in pool])

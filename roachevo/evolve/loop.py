@@ -46,9 +46,10 @@ from roachevo.evolve.events import (
     GenerationStarted,
     RunStarted,
 )
-from roachevo.evolve.front import FrontArchive, generation_weights, normalised, scores
+from roachevo.evolve.front import FrontArchive, generation_weights, normalised
 from roachevo.optim import create
 from roachevo.optim.base import Optimiser, SearchSpace
+from roachevo.optim.pareto import chebyshev as chebyshev_score
 from roachevo.seeding import EVALUATION, MUTATION, OPTIMISER, derive_seed, rng_for
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.model import Spec
@@ -163,14 +164,23 @@ class Evolution:
         if self.pareto is None:
             self.optimiser.tell(genomes, objectives)
             return objectives
-        vectors = [normalised(self.pareto, r.metrics) for r in results]
+        vectors = [self._vector(r) for r in results]
         if self.optimiser.multi_objective:
             self.optimiser.tell(genomes, objectives, vectors)
             return objectives
         weights = generation_weights(self.spec.seed, g, len(self.pareto.metrics))
-        chebyshev = scores(self.pareto, weights, results)
+        chebyshev = [chebyshev_score(v, weights.tolist()) for v in vectors]
         self.optimiser.tell(genomes, chebyshev, vectors)
         return chebyshev
+
+    def _vector(self, result: Evaluation) -> tuple[float, ...]:
+        """Normalised metrics, each plus the constraint penalty (``infeasible: penalty``)."""
+        assert self.pareto is not None
+        point = normalised(self.pareto, result.metrics)
+        if self.spec.constraints.infeasible != "penalty":
+            return point
+        extra = self.spec.constraints.penalty * result.feasibility.violation
+        return tuple(v + extra for v in point)
 
     def _evaluate_iteration(
         self, g: int, i: int, genomes: list[Genome], references: dict[str, Evaluation]
