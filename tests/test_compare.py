@@ -336,14 +336,18 @@ def test_table_5_3_ranges_and_primitive_counts(runs: Path) -> None:
     data = build_comparison([str(runs / "groups" / "reinforce")]).as_dict()
     p = data["groups"][0]["parameters"]
     assert p["designs"] == 5
-    assert (p["height"]["min"], p["height"]["max"], p["height"]["unit"]) == pytest.approx(
-        (0.010, 0.014, "m")
-    )
-    assert (p["mass"]["min"], p["mass"]["max"]) == pytest.approx((0.005, 0.009))
-    assert (p["spring_constant"]["min"], p["spring_constant"]["max"]) == pytest.approx((0.02, 0.06))
-    assert p["spring_constant"]["unit"] == "N m/rad"
-    assert (p["joints"]["min"], p["joints"]["max"]) == (0, 1)
-    assert isinstance(p["joints"]["max"], int)
+    assert (
+        p["front.tip_height"]["min"],
+        p["front.tip_height"]["max"],
+        p["front.tip_height"]["unit"],
+    ) == pytest.approx((0.010, 0.014, "m"))
+    assert (p["front.tip_mass"]["min"], p["front.tip_mass"]["max"]) == pytest.approx((0.005, 0.009))
+    # seed 0's rigid tip (0 joints) has no spring: its 0.02 N m/rad is left out of the range
+    spring = p["front.spring_constant"]
+    assert (spring["min"], spring["max"]) == pytest.approx((0.03, 0.06))
+    assert p["front.spring_constant"]["unit"] == "N m/rad"
+    assert (p["front.joints"]["min"], p["front.joints"]["max"]) == (0, 1)
+    assert isinstance(p["front.joints"]["max"], int)
     assert p["primitives"] == {"cube": 0, "cylinder": 1, "sphere": 4}
     assert data["pairs"] == []
 
@@ -500,7 +504,7 @@ def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path
         "fronts",
         "files",
     }
-    assert printed["format"] == "roachevo-compare/3" and printed["mixed_versions"] is None
+    assert printed["format"] == "roachevo-compare/4" and printed["mixed_versions"] is None
     assert printed["fronts"] is None and set(printed["files"]) == {"figure", "json"}
     assert [g["objective"] for g in printed["groups"]] == ["search objective"] * 2
     assert printed["pairs"][0]["objective"] == "search objective"
@@ -510,7 +514,7 @@ def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path
     for text in (
         "Final results",
         "Table 5.3",
-        "Primitive - sphere",
+        "Tip primitive - sphere",
         "N m/rad",
         "in 5 of 5 seeds on the search objective",
     ):

@@ -15,12 +15,13 @@ from rich.console import Console
 from typer.testing import CliRunner
 
 from roachevo.cli.app import app
+from roachevo.design.gene_table import REPORT_GENES, gene_value
 from roachevo.design.io import load_design_file
 from roachevo.evolve.front import normalised_hypervolume
 from roachevo.optim.pareto import dominated_by, non_dominated
 from roachevo.report.export import choose_evaluation
 from roachevo.report.front_table import front_design_table
-from roachevo.report.tables import DESIGN_ROWS, fmt
+from roachevo.report.tables import fmt
 from roachevo.store import RunDir
 
 from .conftest import ROOT
@@ -181,7 +182,7 @@ def _table_rows(summary: dict[str, Any]) -> dict[str, list[str]]:
     rows = {}
     for line in console.export_text().splitlines():
         cells = [c.strip() for c in line.strip("│").split("│")]
-        if len(cells) == 1 + len(DESIGN_ROWS) and cells[0] and cells[0] != "K":
+        if len(cells) == 1 + len(REPORT_GENES) and cells[0] and cells[0] != "K":
             rows[cells[0]] = cells[1:]
     return rows
 
@@ -191,12 +192,12 @@ def test_export_front_1_writes_the_first_table_row(runs: dict[str, Path], tmp_pa
     first = summary["front"][0]
     rows = _table_rows(summary)
     assert set(rows) == {str(e["rank"]) for e in summary["front"]} | {"standard"}
-    assert rows["1"] == [fmt(first["design"][key]) for key, _, _ in DESIGN_ROWS]
+    assert rows["1"] == [fmt(gene_value(name, first["design"])) for name in REPORT_GENES]
     result = _cli("export", runs["validated"], "--out", tmp_path, "--design", "front:1")
     assert result.exit_code == 0, result.output
     design = load_design_file(tmp_path / "design.yaml").to_dict()
     assert design == first["design"]
-    assert [fmt(design[key]) for key, _, _ in DESIGN_ROWS] == rows["1"]
+    assert [fmt(gene_value(name, design)) for name in REPORT_GENES] == rows["1"]
     record = _yaml(tmp_path / "design.yaml")["evaluation"]
     assert record["design"] == "front:1" and record["role"] == "search"
     location = [record[k] for k in ("generation", "iteration", "candidate")]

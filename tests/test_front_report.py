@@ -369,7 +369,7 @@ def test_compare_gives_each_groups_stored_hypervolumes(groups: Path, tmp_path: P
     result = runner.invoke(app, [*args, "--out", str(out), "--json"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
-    assert data["format"] == "roachevo-compare/3"
+    assert data["format"] == "roachevo-compare/4"
     fronts = data["fronts"]
     assert fronts["reference"] == [1.0, 10.0] and fronts["recomputed"] is False
     assert fronts["metrics"] == list(METRICS) and fronts["units"] == {

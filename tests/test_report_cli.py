@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from roachevo.cli.app import app
 from roachevo.cli.run_commands import parse_seeds
+from roachevo.design.gene_table import REPORT_GENES
 from roachevo.report import figures
 from roachevo.store import RunDir
 
@@ -140,16 +141,8 @@ def test_figure_records_match_the_database(study: Path) -> None:
     ok = [r for r in rows if r.role == "search" and np.isfinite(r.objective)]
     assert trade.deviation.size == len(ok) and -1.0 <= trade.pearson_r <= 1.0
     genes = figures.gene_records(generations)
-    assert set(genes) == {
-        "generation",
-        "height",
-        "width",
-        "mass",
-        "spring_constant",
-        "joints",
-        "primitive",
-    }
-    assert genes["height"][0] == generations[0].best_design["height"]
+    assert set(genes) == {"generation", *REPORT_GENES}
+    assert genes["front.tip_height"][0] == generations[0].best_design["height"]
 
 
 @pytest.mark.slow

@@ -169,7 +169,7 @@ def ranges_table(summaries: list[dict[str, Any]]) -> Table:
     """Report Table 5.3: min-max of the final parameters over seeds, primitive counts."""
     from rich.table import Table
 
-    from roachevo.report.compare import PARAMETERS
+    from roachevo.design.gene_table import gene_row
 
     table = Table(
         title="Final parameters over seeds (cf. report Table 5.3; primitives: runs that chose it)",
@@ -179,14 +179,19 @@ def ranges_table(summaries: list[dict[str, Any]]) -> Table:
     table.add_column("unit")
     for s in summaries:
         table.add_column(f"{s['label']} ({s['parameters']['designs']})", justify="right")
-    for key, name, unit in PARAMETERS[:-1]:
-        table.add_row(name, unit, *(_range(s["parameters"][key]) for s in summaries))
-    primitives = sorted({p for s in summaries for p in s["parameters"]["primitives"]})
-    for primitive in primitives:
-        counts = [str(s["parameters"]["primitives"].get(primitive, 0)) for s in summaries]
-        table.add_row(f"Primitive - {primitive}", "", *counts)
-    key, name, unit = PARAMETERS[-1]
-    table.add_row(name, unit, *(_range(s["parameters"][key]) for s in summaries))
+    genes: list[str] = []
+    for s in summaries:
+        genes += [g for g in s["parameters"]["genes"] if g not in genes]
+    for name in genes:
+        row = gene_row(name)
+        cells = [s["parameters"].get(name) for s in summaries]
+        if row.info.categorical and not name.endswith(".joints"):
+            choices = sorted({c for cell in cells if cell for c in cell["counts"]})
+            for choice in choices:
+                counts = [str(cell["counts"].get(choice, 0)) if cell else "-" for cell in cells]
+                table.add_row(f"{row.label} - {choice}", "", *counts)
+        else:
+            table.add_row(row.label, row.unit, *(_range(c) if c else "-" for c in cells))
     return table
 
 
@@ -204,7 +209,10 @@ def print_comparison(data: dict[str, Any]) -> None:
     err.print(results_table(summaries))
     designs = {_best_label(s): (s["best"] or {}).get("design") for s in summaries}
     title = "Best design (of the best seed in a group, by its final objective)"
-    err.print(design_table(designs, title))
+    genes: list[str] = []
+    for s in summaries:
+        genes += [g for g in s["parameters"]["genes"] if g not in genes]
+    err.print(design_table(designs, title, genes))
     several = [s for s in summaries if s["seeds"] > 1]
     if several:
         err.print(ranges_table(several))

@@ -12,6 +12,7 @@ from rich.table import Table
 from roachevo.cli.console import err, fail, print_json
 from roachevo.cli.spec_commands import JsonOption, SetOption
 from roachevo.spec.errors import SpecError
+from roachevo.spec.gene_catalog import GAIT_GENES, LEG_GENES
 from roachevo.spec.loader import load_spec
 
 SOURCES = {
@@ -258,6 +259,17 @@ def _num(value: Any, digits: int = 5) -> str:
     return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
 
 
+def _flat(design: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """A design dict with its leg groups flattened: ``rear.height``."""
+    out: dict[str, Any] = {}
+    for name, value in design.items():
+        if isinstance(value, dict):
+            out |= _flat(value, f"{prefix}{name}.")
+        else:
+            out[f"{prefix}{name}"] = value
+    return out
+
+
 def _table(columns: dict[str, dict[str, Any]], title: str) -> Table:
     table = Table(title=title, show_header=True, header_style="bold")
     table.add_column("quantity")
@@ -265,11 +277,16 @@ def _table(columns: dict[str, dict[str, Any]], title: str) -> Table:
         table.add_column(label, justify="right")
     table.add_column("unit")
     table.add_column("source")
-    units = {"height": "m", "width": "m", "mass": "kg", "spring_constant": "N m/rad"}
     data = list(columns.values())
-    for name in data[0]["design"]:
-        values = [_num(d["design"][name], 4) for d in data]
-        table.add_row(f"design.{name}", *values, units.get(name, ""), "design")
+    flat = [_flat(d["design"]) for d in data]
+    names: list[str] = []
+    for design in flat:
+        names += [n for n in design if n not in names]
+    units = {i.field: i.unit for i in LEG_GENES + GAIT_GENES if not i.categorical}
+    for name in names:
+        values = [_num(design.get(name), 4) for design in flat]
+        unit = units.get(name.rsplit(".", 1)[-1], "")
+        table.add_row(f"design.{name}", *values, unit, "design")
     for key, label in (("volume", "leg volume ratio"), ("mass", "leg mass ratio")):
         values = [f"{d['constraints'][key + '_ratio']:.4f}" for d in data]
         margins = ", ".join(f"{d['constraints'][key + '_margin']:+.4f}" for d in data)

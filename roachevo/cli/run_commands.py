@@ -197,6 +197,7 @@ def _report(outcome: Any, json_: bool) -> None:
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
+    from roachevo.design.gene_table import REPORT_GENES
     from roachevo.report.tables import design_table, metrics_table
 
     err.print(
@@ -219,7 +220,8 @@ def _print_summary(summary: dict[str, Any]) -> None:
             "standard": summary["standard"],
         }
     designs = {label: (r or {}).get("design") for label, r in rows.items()}
-    err.print(design_table(designs, "Designs (cf. report Table 5.1)"))
+    genes = summary.get("genes") or REPORT_GENES
+    err.print(design_table(designs, "Designs (cf. report Table 5.1)", genes))
     position = summary.get("metrics_position", "com")
     title = (
         f"Metrics (search objective; metrics_version {summary.get('metrics_version')}, "

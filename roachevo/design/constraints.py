@@ -1,20 +1,24 @@
 """Feasibility of a design from geometry alone (report 3.3), checked before any simulation.
 
-Each redesigned leg's volume (spoke + tip) must stay below ``max_leg_volume_ratio`` of the
-body's volume and its mass (spoke + tip) below ``max_leg_mass_ratio`` of the body's mass.
+Each redesigned leg's volume (structure + tip) must stay below ``max_leg_volume_ratio`` of the
+body's volume and its mass (structure + tip) below ``max_leg_mass_ratio`` of the body's mass,
+in every redesigned leg group. The structure (spoke or C-leg) is computed by
+:mod:`roachevo.design.legs`, the same numbers the walker is built from.
 Margins are reported as ``limit - ratio``: positive = feasible, with room to spare.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from roachevo.design.genome import DesignSpace, Genome
-from roachevo.design.record import Design
-from roachevo.spec.geometry import body_volume, tip_volume
-from roachevo.spec.model import Spec, leg_mass_ratio, leg_volume_ratio
+from roachevo.design.legs import LegBuild, growth, structure_mass, structure_volume
+from roachevo.design.record import TIP_FIELDS, Design, LegDesign
+from roachevo.spec.geometry import body_volume
+from roachevo.spec.model import Spec
 
 
 @dataclass(frozen=True)
@@ -66,12 +70,29 @@ class Feasibility:
         }
 
 
+def leg_build(spec: Spec) -> LegBuild:
+    """The robot quantities a leg's structure depends on, from a spec."""
+    leg = spec.robot.leg
+    return LegBuild(leg.length, leg.radius, leg.mass, leg.joint_spacing)
+
+
+def _ratios(leg: LegDesign, spec: Spec, build: LegBuild, grow: float) -> tuple[float, float]:
+    b = spec.robot.body
+    volume = structure_volume(leg, build, grow) + leg.volume
+    mass = structure_mass(leg, build, grow) + leg.mass
+    return volume / body_volume(b.length, b.width, b.height), mass / b.mass
+
+
 def check(design: Design, spec: Spec) -> Feasibility:
-    """The constraint ratios of ``design`` on the spec's robot."""
-    tip = tip_volume(design.primitive, design.height, design.width)
+    """The constraint ratios of ``design`` on the spec's robot: the largest over its
+    redesigned leg groups (front, and middle / rear where the design has them)."""
+    build = leg_build(spec)
+    grow = growth(design, build)
+    legs = [leg for leg in (design.leg(), design.middle, design.rear) if leg is not None]
+    ratios = [_ratios(leg, spec, build, grow) for leg in legs]
     return Feasibility(
-        volume_ratio=leg_volume_ratio(spec, tip, design.joints),
-        mass_ratio=leg_mass_ratio(spec, design.mass),
+        volume_ratio=max(r[0] for r in ratios),
+        mass_ratio=max(r[1] for r in ratios),
         max_volume_ratio=spec.constraints.max_leg_volume_ratio,
         max_mass_ratio=spec.constraints.max_leg_mass_ratio,
     )
@@ -83,28 +104,56 @@ REPAIR_SLACK = 1e-6
 def repair(design: Design, spec: Spec) -> Design:
     """Project an infeasible design onto the feasible set, changing as little as possible.
 
-    The mass is lowered to just under its limit; the tip is shrunk uniformly (height and width
-    by the same factor, so the shape is kept) until the leg volume is just under its limit.
-    The result is clipped to the design-space bounds, so a space whose smallest design is
-    infeasible cannot be repaired (the spec validator refuses such spaces).
+    In every redesigned leg group, the tip mass is lowered to just under its limit and the tip
+    is shrunk uniformly (height and width by the same factor, so the shape is kept) until the
+    leg volume is just under its limit. Only the tip is changed, and never below the gene's
+    lower bound, so a leg whose structure alone breaks a limit, or a space whose smallest
+    design is infeasible, stays infeasible (the spec validator refuses such report spaces).
     """
-    space = spec.design_space
+    space = DesignSpace.of(spec)
+    build = leg_build(spec)
+    grow = growth(design, build)
+    changes: dict[str, LegDesign] = {}
+    for group in space.groups:
+        leg = design.group(group)
+        if leg is not None:
+            changes[group] = _repaired_leg(leg, spec, build, grow, _tip_minima(space, group, leg))
+    front = changes.get("front", design.leg())
+    fields: dict[str, Any] = {name: getattr(front, name) for name in TIP_FIELDS}
+    middle, rear = changes.get("middle", design.middle), changes.get("rear", design.rear)
+    return replace(design, **fields, middle=middle, rear=rear)
+
+
+def _tip_minima(space: DesignSpace, group: str, leg: LegDesign) -> dict[str, float]:
+    """Lower bounds of the group's tip mass, height, width genes (the value itself if the
+    quantity is not a gene: it cannot change)."""
+    out = {"mass": leg.mass, "height": leg.height, "width": leg.width}
+    for gene in space.cont_genes:
+        if gene.group == group and gene.info.field in out:
+            out[gene.info.field] = gene.lo
+    return out
+
+
+def _repaired_leg(
+    leg: LegDesign, spec: Spec, build: LegBuild, grow: float, low: dict[str, float]
+) -> LegDesign:
     limits = spec.constraints
-    max_tip_mass = limits.max_leg_mass_ratio * spec.robot.body.mass - spec.robot.leg.mass
-    mass = min(design.mass, max_tip_mass * (1.0 - REPAIR_SLACK))
-    mass = max(mass, space.tip_mass.min)
     b = spec.robot.body
-    spoke_ratio = leg_volume_ratio(spec, 0.0, design.joints)
-    max_tip_volume = (limits.max_leg_volume_ratio - spoke_ratio) * body_volume(
+    max_tip_mass = limits.max_leg_mass_ratio * b.mass - structure_mass(leg, build, grow)
+    mass = max(min(leg.mass, max_tip_mass * (1.0 - REPAIR_SLACK)), low["mass"])
+    max_tip_volume = limits.max_leg_volume_ratio * body_volume(
         b.length, b.width, b.height
-    )
-    volume = tip_volume(design.primitive, design.height, design.width)
-    height, width = design.height, design.width
-    if volume >= max_tip_volume > 0.0:
-        factor = (max_tip_volume * (1.0 - REPAIR_SLACK) / volume) ** (1.0 / 3.0)
-        height = max(height * factor, space.tip_height.min)
-        width = height if design.primitive == "sphere" else max(width * factor, space.tip_width.min)
-    return replace(design, height=height, width=width, mass=mass)
+    ) - structure_volume(leg, build, grow)
+    height, width = leg.height, leg.width
+    if leg.volume >= max_tip_volume > 0.0:
+        factor = (max_tip_volume * (1.0 - REPAIR_SLACK) / leg.volume) ** (1.0 / 3.0)
+        height = max(height * factor, low["height"])
+        width = max(width * factor, low["width"])
+        if leg.primitive == "sphere":
+            width = height
+        elif leg.primitive == "capsule":
+            width = min(width, height)
+    return replace(leg, height=height, width=width, mass=mass)
 
 
 def sample_feasible(space: DesignSpace, spec: Spec, rng: np.random.Generator) -> Genome:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -10,8 +10,9 @@ from pydantic import ValidationError
 
 from roachevo.design.constraints import sample_feasible
 from roachevo.design.genome import DesignSpace, design_from_tip
-from roachevo.design.record import Design
+from roachevo.design.record import TIP_FIELDS, Design, LegDesign
 from roachevo.seeding import INITIAL, rng_for
+from roachevo.spec.design_file import DesignFile, LegFile
 from roachevo.spec.errors import SpecError, SpecProblem, problems_from
 from roachevo.spec.loader import read_text
 from roachevo.spec.model import Spec
@@ -19,6 +20,8 @@ from roachevo.spec.robot import TipSpec
 from roachevo.spec.yamlio import YamlProblem, dump, parse
 
 NAMED = ("standard", "initial", "random")
+LEG_EXTRAS = ("spoke_length", "shape", "arc_radius", "arc_angle", "thickness")
+GAIT_FIELDS = ("gait_frequency", "duty", "stance_sweep", "steer_gain")
 
 
 def initial_design(spec: Spec) -> Design:
@@ -28,14 +31,15 @@ def initial_design(spec: Spec) -> Design:
         return design_from_tip(initial)
     if initial == "standard":
         return design_from_tip(spec.robot.standard_tip)
-    space = DesignSpace(spec.design_space)
+    space = DesignSpace.of(spec)
     if spec.constraints.infeasible == "reject":
         return space.decode(sample_feasible(space, spec, rng_for(spec.seed, INITIAL)))
     return space.decode(space.sample(rng_for(spec.seed, INITIAL)))
 
 
 def load_design_file(path: str | Path) -> Design:
-    """A design YAML file: tip fields at the top level or under ``design:`` (as exported)."""
+    """A design YAML file (:class:`~roachevo.spec.design_file.DesignFile`): the fields at the
+    top level or under ``design:`` (as exported)."""
     source = str(path)
     try:
         doc = parse(read_text(path))
@@ -51,12 +55,29 @@ def load_design_file(path: str | Path) -> Design:
     else:
         prefix = ()
     try:
-        tip = TipSpec.model_validate(data)
+        parsed = DesignFile.model_validate(data)
     except ValidationError as exc:
-        problems = problems_from(exc, TipSpec, _shifted(doc, prefix), set())
+        problems = problems_from(exc, DesignFile, _shifted(doc, prefix), set())
         named = [replace(p, path=".".join((*prefix, p.path))) for p in problems]
         raise SpecError(source, named) from None
-    return design_from_tip(tip)
+    return design_from_file(parsed)
+
+
+def _leg(leg: LegFile) -> LegDesign:
+    tip = design_from_tip(leg)
+    extra = {name: getattr(leg, name) for name in LEG_EXTRAS}
+    return LegDesign(**{name: getattr(tip, name) for name in TIP_FIELDS}, **extra)
+
+
+def design_from_file(parsed: DesignFile) -> Design:
+    """The :class:`Design` record of a validated design file."""
+    front = _leg(parsed)
+    return Design(
+        **{f.name: getattr(front, f.name) for f in fields(LegDesign)},
+        middle=None if parsed.middle is None else _leg(parsed.middle),
+        rear=None if parsed.rear is None else _leg(parsed.rear),
+        **{name: getattr(parsed, name) for name in GAIT_FIELDS},
+    )
 
 
 def _shifted(doc: Any, prefix: tuple[str, ...]) -> Any:

@@ -65,7 +65,7 @@ class Evolution:
         self.spec = spec
         self.backend = backend
         self.bus = bus or EventBus()
-        self.space = DesignSpace(spec.design_space)
+        self.space = DesignSpace.of(spec)
         objective = spec.objective
         self.pareto = objective if isinstance(objective, ParetoObjective) else None
         k = len(self.pareto.metrics) if self.pareto else 1

@@ -17,9 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from roachevo.design.genome import Genome
+from roachevo.design.genome import Genome, mutate_genome
 from roachevo.optim.base import Optimiser, SearchSpace, register
-from roachevo.optim.hill_climb import mutate
 
 
 @register
@@ -37,7 +36,9 @@ class Genetic(Optimiser):
 
     def _mutant(self, parent: Genome) -> Genome:
         opts = self.options
-        return mutate(parent, self.space, self.rng, opts.mutation_scale, opts.flip_probability)
+        return mutate_genome(
+            parent, self.space, self.rng, opts.mutation_scale, opts.flip_probability
+        )
 
     def _ask(self) -> list[Genome]:
         if not self.parents:

@@ -18,21 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from roachevo.design.genome import Genome, reflect
+from roachevo.design.genome import Genome, mutate_genome, reflect
 from roachevo.optim.base import Optimiser, SearchSpace, register
-
-
-def mutate(
-    genome: Genome, space: SearchSpace, rng: np.random.Generator, scale: float, flip: float
-) -> Genome:
-    """Gaussian step of std ``scale`` on the continuous genes (reflected into [0, 1]); each
-    categorical gene redrawn uniformly among its other choices with probability ``flip``."""
-    cont = reflect(np.asarray(genome.cont, dtype=float) + rng.normal(0.0, scale, space.n_cont))
-    cat = list(genome.cat)
-    for i, n in enumerate(space.cat_sizes):
-        if n > 1 and rng.uniform() < flip:
-            cat[i] = int((cat[i] + 1 + rng.integers(n - 1)) % n)
-    return Genome(cont, tuple(cat))
 
 
 @register
@@ -54,7 +41,7 @@ class HillClimb(Optimiser):
         self.first = True
 
     def _neighbour(self, genome: Genome) -> Genome:
-        return mutate(genome, self.space, self.rng, self.options.step_size, self.flip)
+        return mutate_genome(genome, self.space, self.rng, self.options.step_size, self.flip)
 
     def _ask(self) -> list[Genome]:
         if self.current is None:

@@ -9,16 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
-from roachevo.design.genome import Genome
+from roachevo.design.genome import Genome, uniform_genome
 from roachevo.optim.base import Optimiser, SearchSpace, register
-
-
-def uniform_genome(space: SearchSpace, rng: np.random.Generator) -> Genome:
-    """A genome uniform over the normalised box and the categorical choices."""
-    cont = rng.uniform(0.0, 1.0, space.n_cont)
-    return Genome(cont, tuple(int(rng.integers(n)) for n in space.cat_sizes))
 
 
 @register

@@ -25,6 +25,9 @@ Mann-Whitney U test and Cliff's delta (see ``docs/compare.md``).
   on curves; the scenario gains the ``conditions`` and ``metrics`` sections.
 - ``roachevo-compare/3``: ``fronts`` at the top (null without a pareto run): hypervolumes
   per group, run and pair (:mod:`roachevo.report.compare_fronts`).
+- ``roachevo-compare/4``: a group's ``parameters`` (Table 5.3) are keyed by gene name
+  (``front.tip_height``, ``gait.frequency``, see :mod:`roachevo.design.gene_table`) with a
+  ``genes`` list in table order; ``primitives`` counts the front tips; ``genes`` on runs.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from typing import Any
 
 import yaml
 
+from roachevo.design.gene_table import REPORT_GENES, gene_row, gene_value, union_genes
 from roachevo.design.record import PRIMITIVES
 from roachevo.report import stats
 from roachevo.report.compare_fronts import FrontComparison, RunFront, front_comparison, load_front
@@ -55,14 +59,7 @@ from roachevo.report.curves import CurveRecord, RunCurve, curve_records
 from roachevo.report.summary import validated_best
 from roachevo.store import GenerationRow, RunDir, is_run_dir
 
-FORMAT = "roachevo-compare/3"  # schema version of comparison.json; the history is above
-PARAMETERS = (
-    ("height", "Height", "m"),
-    ("width", "Width", "m"),
-    ("mass", "Mass", "kg"),
-    ("spring_constant", "Spring constant", "N m/rad"),
-    ("joints", "Number of joints", ""),
-)
+FORMAT = "roachevo-compare/4"  # schema version of comparison.json; the history is above
 _RUN_FILES = ("manifest.json", "spec.yaml", "run.sqlite")
 
 
@@ -98,6 +95,7 @@ class RunRecord:
     seed_scheme: int
     curve: RunCurve
     front: RunFront | None = None  # a pareto run's final fronts
+    genes: tuple[str, ...] = REPORT_GENES  # gene names in table order
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly form (the curve, scenario and front are reported elsewhere)."""
@@ -184,6 +182,17 @@ def _scenario(run: RunDir) -> dict[str, Any]:
     if not isinstance(spec, dict):
         raise CompareError(f"{run.spec_path}: not a YAML mapping")
     return spec
+
+
+def _genes(run: RunDir) -> tuple[str, ...]:
+    """The run's gene names; the report's six when its spec no longer loads."""
+    from roachevo.report.summary import run_genes
+    from roachevo.store.manifest import StoreError
+
+    try:
+        return run_genes(run)
+    except StoreError:
+        return REPORT_GENES
 
 
 def _status(run: RunDir, manifest: dict[str, Any]) -> str:
@@ -289,6 +298,7 @@ def load_run(path: Path) -> RunRecord:
         seed_scheme=versions["seed_scheme"],
         curve=_curve(rows, final if validation is not None and math.isfinite(final) else None),
         front=load_front(fronts, held_out),
+        genes=_genes(run),
     )
 
 
@@ -321,17 +331,28 @@ def _unique_labels(groups: list[Group]) -> list[Group]:
 
 
 def parameter_ranges(runs: Sequence[RunRecord]) -> dict[str, Any]:
-    """Report Table 5.3: min-max of each final parameter and how often each primitive won."""
+    """Report Table 5.3: min-max of each final gene, counts of each choice of a non-numeric
+    gene (``primitives``: the front tip's, as the report counts them). A gene without effect
+    in a design (its spring constant at 0 joints) is left out of that design's range."""
     designs = [r.best["design"] for r in runs if r.best is not None]
-    ranges: dict[str, Any] = {"designs": len(designs)}
-    for key, _, unit in PARAMETERS:
-        values = [d[key] for d in designs if isinstance(d.get(key), int | float)]
-        ranges[key] = {"min": min(values, default=None), "max": max(values, default=None)}
-        ranges[key]["unit"] = unit
-    counts = dict.fromkeys(PRIMITIVES, 0)
+    genes = union_genes(r.genes for r in runs)
+    ranges: dict[str, Any] = {"designs": len(designs), "genes": list(genes)}
+    for name in genes:
+        values = [gene_value(name, d) for d in designs]
+        if gene_row(name).info.categorical and name.split(".")[1] != "joints":
+            counts: dict[str, int] = {}
+            for v in values:
+                if v is not None:
+                    counts[str(v)] = counts.get(str(v), 0) + 1
+            ranges[name] = {"counts": counts, "unit": ""}
+            continue
+        numbers = [v for v in values if isinstance(v, int | float)]
+        ranges[name] = {"min": min(numbers, default=None), "max": max(numbers, default=None)}
+        ranges[name]["unit"] = gene_row(name).unit
+    counts = dict.fromkeys(PRIMITIVES[:3], 0)
     for design in designs:
-        name = str(design.get("primitive"))
-        counts[name] = counts.get(name, 0) + 1
+        primitive = str(design.get("primitive"))
+        counts[primitive] = counts.get(primitive, 0) + 1
     ranges["primitives"] = counts
     return ranges
 

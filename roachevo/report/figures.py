@@ -11,24 +11,17 @@ episodes, ``validation.json``; :func:`validation_records` and :func:`plot_valida
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from roachevo.design.gene_table import REPORT_GENES, gene_row, gene_value
+from roachevo.design.record import LEG_SHAPES, PRIMITIVES
 from roachevo.report.validation_table import design_label
 from roachevo.store import EvaluationRow, GenerationRow
-
-GENES = (
-    ("height", "tip height [m]"),
-    ("width", "tip width [m]"),
-    ("mass", "tip mass [kg]"),
-    ("spring_constant", "spring constant [N m/rad]"),
-    ("joints", "joints per leg"),
-    ("primitive", "primitive"),
-)
-PRIMITIVE_CODES = {"cube": 0, "cylinder": 1, "sphere": 2}
 
 
 def _finite(values: list[float]) -> np.ndarray:
@@ -117,16 +110,30 @@ def tradeoff_records(rows: list[EvaluationRow]) -> TradeoffRecords:
     return TradeoffRecords(dev, cot, float(slope), float(intercept), r)
 
 
-def gene_records(generations: list[GenerationRow]) -> dict[str, np.ndarray]:
-    """Each gene of the generation's best design, per generation (primitive as a code)."""
+def gene_records(
+    generations: list[GenerationRow], genes: Sequence[str] = REPORT_GENES
+) -> dict[str, np.ndarray]:
+    """Each gene (by name, :mod:`roachevo.design.gene_table`) of the generation's best design,
+    per generation: a non-numeric gene as the index of its value among ``choice_codes``, NaN
+    where the gene has no effect in that design."""
     out: dict[str, np.ndarray] = {"generation": np.array([g.generation for g in generations])}
-    for gene, _ in GENES:
-        values = [g.best_design.get(gene) for g in generations]
-        if gene == "primitive":
-            out[gene] = np.array([PRIMITIVE_CODES.get(str(v), -1) for v in values], dtype=float)
+    for name in genes:
+        values = [gene_value(name, g.best_design) for g in generations]
+        codes = choice_codes(name)
+        if codes:
+            out[name] = np.array([codes.get(str(v), np.nan) for v in values], dtype=float)
         else:
-            out[gene] = np.array([np.nan if v is None else v for v in values], dtype=float)
+            out[name] = np.array([np.nan if v is None else v for v in values], dtype=float)
     return out
+
+
+def choice_codes(name: str) -> dict[str, int]:
+    """Plot codes of a non-numeric gene's values (empty for a numeric gene)."""
+    if name.endswith(".primitive"):
+        return {p: i for i, p in enumerate(PRIMITIVES)}
+    if name.endswith(".leg_shape"):
+        return {s: i for i, s in enumerate(LEG_SHAPES)}
+    return {}
 
 
 def _pyplot() -> Any:
@@ -214,16 +221,25 @@ def plot_tradeoff(records: TradeoffRecords, out: Path, title: str) -> Path:
 
 
 def plot_genes(records: dict[str, np.ndarray], out: Path, title: str) -> Path:
-    """Six panels: each gene of the generation's best design across generations."""
+    """One panel per gene (of :func:`gene_records`): the generation's best design's value."""
     plt = _pyplot()
-    fig, axes = plt.subplots(2, 3, figsize=(10, 5.5), dpi=120, sharex=True)
-    for ax, (gene, label) in zip(axes.ravel(), GENES, strict=True):
-        ax.plot(records["generation"], records[gene], "o-", ms=3)
-        ax.set_ylabel(label)
-        if gene == "primitive":
-            ax.set_yticks(list(PRIMITIVE_CODES.values()), list(PRIMITIVE_CODES))
-        if gene == "joints":
+    names = [k for k in records if k != "generation"]
+    cols = 3 if len(names) > 4 else max(1, len(names))
+    rows = max(1, math.ceil(len(names) / cols))
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.4 * cols, 2.75 * rows), dpi=120, sharex=True, squeeze=False
+    )
+    for ax, name in zip(axes.ravel(), names, strict=False):
+        row = gene_row(name)
+        ax.plot(records["generation"], records[name], "o-", ms=3)
+        ax.set_ylabel(row.label + (f" [{row.unit}]" if row.unit else ""))
+        codes = choice_codes(name)
+        if codes:
+            ax.set_yticks(list(codes.values()), list(codes))
+        if name.endswith(".joints"):
             ax.set_yticks(range(4))
+    for ax in axes.ravel()[len(names) :]:
+        ax.set_visible(False)
     for ax in axes[-1]:
         ax.set_xlabel("generation")
     fig.suptitle(f"{title} (best of each generation by search objective)")

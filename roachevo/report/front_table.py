@@ -7,7 +7,8 @@ from typing import Any
 from rich.markup import escape
 from rich.table import Table
 
-from roachevo.report.tables import DESIGN_ROWS, fmt
+from roachevo.design.gene_table import REPORT_GENES, gene_row, gene_value
+from roachevo.report.tables import fmt
 
 
 def _ci(ci: list[float] | None) -> str:
@@ -70,13 +71,15 @@ def front_table(summary: dict[str, Any]) -> Table:
 
 def front_design_table(summary: dict[str, Any]) -> Table:
     """The designs of :func:`front_table`'s rows (same K), genes in SI units."""
-    table = Table(title="Front designs (K as above; tip and hinges, SI units)", header_style="bold")
+    genes = summary.get("genes") or REPORT_GENES
+    table = Table(title="Front designs (K as above; genes in SI units)", header_style="bold")
     table.add_column("K", justify="right")
-    for key, _, unit in DESIGN_ROWS:
-        header = key.replace("_", " ") + (f" [{unit}]" if unit else "")
-        table.add_column(escape(header), justify="left" if key == "primitive" else "right")
+    for name in genes:
+        row = gene_row(name)
+        header = row.label + (f" [{row.unit}]" if row.unit else "")
+        table.add_column(escape(header), justify="right" if not row.info.categorical else "left")
     for k, _, entry in _rows(summary):
-        table.add_row(k, *[fmt(entry["design"].get(key)) for key, _, _ in DESIGN_ROWS])
+        table.add_row(k, *[fmt(gene_value(name, entry["design"])) for name in genes])
     return table
 
 

@@ -19,11 +19,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from roachevo.design.gene_table import REPORT_GENES, display_genes, gene_row, gene_value
 from roachevo.design.record import Design
 from roachevo.optim.pareto import dominated_by
 from roachevo.report import figures, front_figures
 from roachevo.report.summary import run_best_row, run_summary
-from roachevo.report.tables import DESIGN_ROWS, METRIC_ROWS, fmt
+from roachevo.report.tables import METRIC_ROWS, fmt
 from roachevo.report.trajectory import plot_trajectories, trajectory_records
 from roachevo.report.validation_table import (
     design_label,
@@ -53,6 +54,8 @@ def _markdown_table(columns: dict[str, dict[str, Any] | None], rows: Sequence[tu
                 cells.append("-")
             elif key == "objective":
                 cells.append(fmt(col.get("objective")))
+            elif key.startswith("gene:"):
+                cells.append(fmt(gene_value(key[5:], col.get("design"))))
             elif "metrics" in col and key in col["metrics"]:
                 cells.append(fmt(col["metrics"][key]))
             else:
@@ -147,7 +150,8 @@ def _figures(
     )
     tradeoff = figures.tradeoff_records(rows)
     draw("deviation_vs_cot", figures.plot_tradeoff, tradeoff, spec.name)
-    draw("genes", figures.plot_genes, figures.gene_records(generations), f"{spec.name}: genes")
+    genes = figures.gene_records(generations, display_genes(spec.design_space))
+    draw("genes", figures.plot_genes, genes, f"{spec.name}: genes")
     if validation and validation.get("designs"):
         held_out = figures.validation_records(validation)
         draw("validation", figures.plot_validation, held_out, f"{spec.name}: validated objective")
@@ -226,6 +230,11 @@ _CAPTIONS = {
 }
 
 
+def _design_rows(genes: Sequence[str]) -> list[tuple[str, str, str]]:
+    """Markdown rows of the genes: keys ``gene:<name>`` (see :func:`_markdown_table`)."""
+    return [(f"gene:{n}", gene_row(n).label, gene_row(n).unit) for n in genes]
+
+
 def _markdown(
     summary: dict[str, Any],
     made: dict[str, list[Path]],
@@ -247,7 +256,7 @@ def _markdown(
         "",
         "## Designs",
         "",
-        _markdown_table(columns, DESIGN_ROWS),
+        _markdown_table(columns, _design_rows(summary.get("genes") or REPORT_GENES)),
         "",
         "## Metrics",
         "",

@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from roachevo.design.gene_table import display_genes
 from roachevo.design.record import Design
 from roachevo.report.front_records import front_summary, is_front_pick, pick_member
 from roachevo.store import Database, EvaluationRow, RunDir, StoreError
@@ -83,6 +84,7 @@ def run_summary(run: RunDir) -> dict[str, Any]:
             "spec_hash": manifest.get("spec_hash"),
             **result_versions(manifest),
             "metrics_position": metrics_position(run, manifest),
+            "genes": list(run_genes(run)),
             "best": validated_best(validation) or search_best,
             "search_best": search_best,
             "initial": _result(initial[0] if initial else None),
@@ -91,6 +93,11 @@ def run_summary(run: RunDir) -> dict[str, Any]:
         }
         summary.update(front_summary(run, db, validation) or {})
         return summary
+
+
+def run_genes(run: RunDir) -> tuple[str, ...]:
+    """The run's gene names in table order (:func:`roachevo.design.gene_table.display_genes`)."""
+    return display_genes(run.loaded_spec().spec.design_space)
 
 
 def metrics_position(run: RunDir, manifest: dict[str, Any]) -> str:

@@ -3,19 +3,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from rich.table import Table
 
-DESIGN_ROWS = (
-    ("primitive", "Primitive shape", ""),
-    ("height", "Height", "m"),
-    ("width", "Width", "m"),
-    ("mass", "Mass", "kg"),
-    ("spring_constant", "Spring constant", "N m/rad"),
-    ("joints", "Number of joints", ""),
-)
+from roachevo.design.gene_table import REPORT_GENES, gene_row, gene_value
+
 METRIC_ROWS = (
     ("objective", "Objective (weighted sum)", "-"),
     ("deviation", "Deviation, Eq. 3.1", "m"),
@@ -35,16 +29,22 @@ def fmt(value: Any) -> str:
     return str(value)
 
 
-def design_table(designs: Mapping[str, Mapping[str, Any] | None], title: str) -> Table:
-    """Designs as columns, genes as rows with units (like the report's Table 5.1)."""
+def design_table(
+    designs: Mapping[str, Mapping[str, Any] | None],
+    title: str,
+    genes: Sequence[str] = REPORT_GENES,
+) -> Table:
+    """Designs as columns, genes as rows with units (like the report's Table 5.1); "-" where
+    a gene has no effect in a design."""
     table = Table(title=title, header_style="bold")
     table.add_column("parameter")
     table.add_column("unit")
     for label in designs:
         table.add_column(label, justify="right")
-    for key, name, unit in DESIGN_ROWS:
-        row = [fmt(d.get(key) if d else None) for d in designs.values()]
-        table.add_row(name, unit, *row)
+    for name in genes:
+        row = gene_row(name)
+        cells = [fmt(gene_value(name, d)) for d in designs.values()]
+        table.add_row(row.label, row.unit, *cells)
     return table
 
 

@@ -12,8 +12,11 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-Primitive = Literal["cube", "cylinder", "sphere"]
-PRIMITIVES: tuple[Primitive, ...] = ("cube", "cylinder", "sphere")
+Primitive = Literal["cube", "cylinder", "sphere", "capsule", "ellipsoid"]
+PRIMITIVES: tuple[Primitive, ...] = ("cube", "cylinder", "sphere", "capsule", "ellipsoid")
+REPORT_PRIMITIVES: tuple[Primitive, ...] = ("cube", "cylinder", "sphere")  # the default space
+LegShape = Literal["spoke", "c_leg"]
+LEG_SHAPES: tuple[LegShape, ...] = ("spoke", "c_leg")
 
 LegName = Literal[
     "front_left", "front_right", "middle_left", "middle_right", "rear_left", "rear_right"

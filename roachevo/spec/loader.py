@@ -42,10 +42,16 @@ class LoadedSpec:
 
 
 # Fields added later, as (section, key, value): left out of the hash when they hold the value
-# that gives the behaviour from before they existed, so an older spec keeps its hash.
+# that gives the behaviour from before they existed, so an older spec keeps its hash. A
+# section may be dotted ("conditions.terrain") for a nested one.
 HASH_NEUTRAL = (
     ("objective", "kind", "weighted"),
     ("evolution", "restart", "per_generation"),
+    ("design_space", "groups", None),
+    ("design_space", "gait", None),
+    ("conditions.terrain", "correlation_length", None),
+    ("conditions.terrain", "step_height", None),
+    ("conditions.terrain", "slope", None),
 )
 
 
@@ -57,8 +63,11 @@ def spec_hash(spec: Spec) -> str:
 
 def _hashed(data: dict[str, Any]) -> dict[str, Any]:
     for section, key, neutral in HASH_NEUTRAL:
-        if data[section].get(key) == neutral:
-            data[section].pop(key)
+        part = data
+        for name in section.split("."):
+            part = part[name]
+        if key in part and part[key] == neutral:
+            part.pop(key)
     return data
 
 

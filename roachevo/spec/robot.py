@@ -40,7 +40,9 @@ class LegSpec(SpecModel):
 class TipSpec(SpecModel):
     """A leg tip: the design genes of one redesigned leg, in SI units."""
 
-    primitive: Primitive = Field(description="Tip shape: cube, cylinder or sphere.")
+    primitive: Primitive = Field(
+        description="Tip shape: cube, cylinder, sphere, capsule or ellipsoid."
+    )
     height: Positive = Field(description="Tip extent along the leg [m] (sphere: diameter).")
     width: Positive | None = Field(
         None,
@@ -67,6 +69,11 @@ class TipSpec(SpecModel):
                 )
         elif self.width is None:
             raise ValueError(f"a {self.primitive} tip needs a width [m]")
+        elif self.primitive == "capsule" and self.width > self.height:
+            raise ValueError(
+                f"a capsule's width ({self.width:g} m) must not exceed its height "
+                f"({self.height:g} m, the overall length)"
+            )
         return self
 
     @property

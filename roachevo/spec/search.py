@@ -6,7 +6,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
-from roachevo.spec.base import PRIMITIVES, IntRange, PositiveRange, Primitive, SpecModel
+from roachevo.spec.base import REPORT_PRIMITIVES, IntRange, PositiveRange, Primitive, SpecModel
+from roachevo.spec.gene_catalog import LEGACY_FIELDS
+from roachevo.spec.gene_space import GaitGenes, LegGroups, unique_list
 from roachevo.spec.robot import TipSpec
 
 METRICS = (
@@ -40,7 +42,11 @@ def _range(lo: float, hi: float) -> PositiveRange:
 
 
 class DesignSpace(SpecModel):
-    """Bounds of the tip genes of the redesigned legs, and where the search starts."""
+    """The genes searched and where the search starts.
+
+    Either the report's front-tip space (``tip_height`` ... ``joints``, the default), or the
+    declared genes of ``groups`` (leg pairs) and ``gait``; not both.
+    """
 
     tip_height: PositiveRange = Field(
         default_factory=lambda: _range(0.004, 0.05),
@@ -58,25 +64,53 @@ class DesignSpace(SpecModel):
         description="Rotational stiffness of each compliant joint [N m/rad].",
     )
     primitives: Annotated[list[Primitive], Field(min_length=1)] = Field(
-        default_factory=lambda: list(PRIMITIVES), description="Allowed tip shapes."
+        default_factory=lambda: list(REPORT_PRIMITIVES), description="Allowed tip shapes."
     )
     joints: IntRange = Field(
         default_factory=IntRange, description="Allowed numbers of compliant joints per leg."
+    )
+    groups: LegGroups | None = Field(
+        None,
+        description=(
+            "Declared leg genes per leg pair (front, middle, rear); replaces the tip_* fields "
+            "above. null = the report's front-tip space given by those fields."
+        ),
+    )
+    gait: GaitGenes | None = Field(
+        None, description="Declared gait genes (frequency, duty factor, ...); null = none."
     )
     initial: InitialDesign = Field(
         "random",
         description=(
             "Starting design: 'random' (drawn from the run seed), 'standard' (the robot's "
-            "standard tip) or explicit tip values."
+            "standard legs and gait) or explicit front-tip values."
         ),
     )
 
     @field_validator("primitives")
     @classmethod
     def _unique_primitives(cls, prims: list[str]) -> list[str]:
-        if len(set(prims)) != len(prims):
-            raise ValueError("each primitive may be listed once")
-        return prims
+        return unique_list(prims, "primitive")
+
+    @model_validator(mode="after")
+    def _one_way_of_declaring(self) -> DesignSpace:
+        defaults = DesignSpace.model_construct()
+        legacy = sorted(
+            name
+            for name in set(LEGACY_FIELDS) & self.model_fields_set
+            if getattr(self, name) != getattr(defaults, name)
+        )
+        if self.groups is not None and legacy:
+            raise ValueError(
+                f"{', '.join(legacy)}: with design_space.groups, declare the front genes under "
+                "groups.front (e.g. groups.front.tip_mass), not here"
+            )
+        return self
+
+    @property
+    def declared(self) -> bool:
+        """Whether the genes come from ``groups`` / ``gait`` rather than the tip fields."""
+        return self.groups is not None or self.gait is not None
 
 
 class Constraints(SpecModel):
@@ -140,10 +174,7 @@ class WeightedObjective(SpecModel):
     @field_validator("terms")
     @classmethod
     def _unique_metrics(cls, terms: list[ObjectiveTerm]) -> list[ObjectiveTerm]:
-        names = [t.metric for t in terms]
-        dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise ValueError(f"each metric may appear once; repeated: {', '.join(dupes)}")
+        unique_list([t.metric for t in terms], "metric")
         return terms
 
 
@@ -176,10 +207,7 @@ class ParetoObjective(SpecModel):
     @field_validator("metrics")
     @classmethod
     def _unique(cls, metrics: list[str]) -> list[str]:
-        dupes = sorted({n for n in metrics if metrics.count(n) > 1})
-        if dupes:
-            raise ValueError(f"each metric may appear once; repeated: {', '.join(dupes)}")
-        return metrics
+        return unique_list(metrics, "metric")
 
     @model_validator(mode="after")
     def _reference_matches(self) -> ParetoObjective:

@@ -1,0 +1,109 @@
+"""Genes as table rows: the one place reports, compare, figures and export read gene names,
+labels, units and values from.
+
+A row is named by its gene (``front.tip_mass``, ``gait.frequency``, see
+:mod:`roachevo.design.genes`), so a report needs only the run's gene names
+(:func:`display_genes`) and stored design dicts (``Design.to_dict``). A value is ``None``
+where the design has none or the gene has no effect in it (:meth:`Gene.active`: a rigid tip's
+spring constant, a sphere's width); tables print ``None`` as "-".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from roachevo.design.genes import Gene, genes_of
+from roachevo.design.record import Design
+from roachevo.spec.gene_catalog import GAIT_GENE, LEG_GENE, GeneInfo
+from roachevo.spec.search import DesignSpace as DesignSpaceSpec
+
+REPORT_GENES = (
+    "front.primitive",
+    "front.tip_height",
+    "front.tip_width",
+    "front.tip_mass",
+    "front.spring_constant",
+    "front.joints",
+)
+"""The report's six genes in the order of its Table 5.1 (the default design space)."""
+_DISPLAY_ORDER = ("primitive", "leg_shape", "joints")  # categorical genes lead each group
+
+
+@dataclass(frozen=True)
+class GeneRow:
+    """A table row of one gene."""
+
+    name: str
+    group: str
+    info: GeneInfo
+
+    @property
+    def unit(self) -> str:
+        return "" if self.info.unit == "-" else self.info.unit
+
+    @property
+    def label(self) -> str:
+        """``Tip mass`` for the report's front-only genes, ``Rear tip mass`` otherwise."""
+        if self.name in REPORT_GENES or self.group == "gait":
+            text = self.info.label
+        else:
+            text = f"{self.group} {self.info.label}"
+        return text[0].upper() + text[1:]
+
+
+def gene_row(name: str) -> GeneRow:
+    """The row of a gene name; ValueError for a name the catalogue does not know."""
+    group, _, gene = name.partition(".")
+    catalogue = GAIT_GENE if group == "gait" else LEG_GENE
+    if group not in ("front", "middle", "rear", "gait") or gene not in catalogue:
+        raise ValueError(f"unknown gene {name!r}")
+    return GeneRow(name, group, catalogue[gene])
+
+
+def display_genes(space: DesignSpaceSpec) -> tuple[str, ...]:
+    """A design space's gene names in table order: the report's order for its default
+    space; else by group, categorical genes first, then the catalogue's order."""
+    genes = genes_of(space)
+    names = {g.name for g in genes}
+    if names == set(REPORT_GENES):
+        return REPORT_GENES
+    return tuple(g.name for g in sorted(genes, key=_display_key))
+
+
+def _display_key(gene: Gene) -> tuple[int, int, int]:
+    groups = ("front", "middle", "rear", "gait")
+    first = _DISPLAY_ORDER.index(gene.info.name) if gene.info.name in _DISPLAY_ORDER else 9
+    catalogue = list(GAIT_GENE if gene.group == "gait" else LEG_GENE)
+    return groups.index(gene.group), first, catalogue.index(gene.info.name)
+
+
+def union_genes(lists: Iterable[Iterable[str]]) -> tuple[str, ...]:
+    """Gene names of several runs, each once, in first-seen order (the report's six when
+    no run says otherwise)."""
+    out: list[str] = []
+    for names in lists:
+        out += [n for n in names if n not in out]
+    return tuple(out) or REPORT_GENES
+
+
+def gene_value(name: str, design: Mapping[str, Any] | None) -> Any:
+    """The value of gene ``name`` in a stored design dict, ``None`` where it has none or the
+    gene has no effect in it."""
+    if not design:
+        return None
+    try:
+        record = Design.from_dict(dict(design))
+    except (TypeError, ValueError):
+        return None
+    row = gene_row(name)
+    gene = Gene(row.group, row.info)
+    if not gene.active(record):
+        return None
+    return gene.read(record)
+
+
+def gene_values(names: Iterable[str], design: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``{name: gene_value(name, design)}`` for every name."""
+    return {name: gene_value(name, design) for name in names}
