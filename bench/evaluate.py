@@ -1,7 +1,8 @@
 """Benchmark: episodes per second of roachevo's evaluator against the C floor and dm-control.
 
-For the same designs and seeds, on flat and hilly ground, with 1 and 2 worker processes, it
-measures (model compilation included everywhere):
+For the same designs and seeds, on flat, hilly and rough ground (examples/flat-straight,
+hilly-straight and rough-straight), with 1 and 2 worker processes, it measures (model
+compilation included everywhere):
 
 - ``c_floor``: ``mujoco.rollout`` replaying, in C, the exact hip controls roachevo's evaluator
   applied (recorded first, outside the timing): the physics alone, the ceiling;
@@ -31,7 +32,11 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = {"flat": "flat-straight.yaml", "hills": "hilly-straight.yaml"}
+SCENARIOS = {
+    "flat": "flat-straight.yaml",
+    "hills": "hilly-straight.yaml",
+    "rough": "rough-straight.yaml",
+}
 METHODS = ("c_floor", "dm_control", "roachevo")
 SUBSTEPS_ENV = "ROACHEVO_BENCH_SUBSTEPS"  # passes --substeps to the spawned workers
 

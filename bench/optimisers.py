@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core: before torch is imported
 
-from roachevo.runs.runner import start_run  # noqa: E402
+from roachevo.runs.runner import QuietDisplay, start_run  # noqa: E402
 from roachevo.spec.loader import load_spec  # noqa: E402
 from roachevo.store import RunDir, is_run_dir  # noqa: E402
 
@@ -106,19 +106,6 @@ QUICK = {
 }
 
 
-class _Quiet:
-    """A display that shows nothing (the benchmark prints its own progress)."""
-
-    def __enter__(self) -> _Quiet:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-    def __call__(self, event: object) -> None:
-        return None
-
-
 def overrides(label: str, seed: int, args: argparse.Namespace) -> list[str]:
     """The ``--set`` overrides of one run: the benchmark's budget on a robust example."""
     kind, restart, front = ENTRIES[label]
@@ -148,7 +135,7 @@ def run_once(scenario: str, label: str, seed: int, args: argparse.Namespace, run
         raise SystemExit(f"{runs / name} exists and did not finish; remove it or pick --runs-dir")
     spec_file = ROOT / "examples" / SCENARIOS[scenario]
     loaded = load_spec(spec_file, overrides=[f"name={name}", *overrides(label, seed, args)])
-    outcome = start_run(loaded, runs, 1, _Quiet(), ["bench/optimisers.py"])
+    outcome = start_run(loaded, runs, 1, QuietDisplay(), ["bench/optimisers.py"])
     if outcome.status != "finished":
         raise SystemExit(f"{name}: {outcome.message}")
     return outcome.run

@@ -40,7 +40,7 @@ sys.path.insert(0, str(ROOT))
 
 from roachevo.backends.registry import make_backend  # noqa: E402
 from roachevo.evolve.validation import distinct_best, validate  # noqa: E402
-from roachevo.runs.runner import start_run  # noqa: E402
+from roachevo.runs.runner import QuietDisplay, start_run  # noqa: E402
 from roachevo.spec.loader import load_spec  # noqa: E402
 from roachevo.store import RunDir  # noqa: E402
 
@@ -48,19 +48,6 @@ PAIRS = {
     "flat": ("flat-straight.yaml", "robust-flat-straight.yaml"),
     "hills": ("hilly-straight.yaml", "robust-hilly-straight.yaml"),
 }
-
-
-class _Quiet:
-    """A display that shows nothing (the study prints its own progress)."""
-
-    def __enter__(self) -> _Quiet:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-    def __call__(self, event: object) -> None:
-        return None
 
 
 def search(spec_file: str, seed: int, args: argparse.Namespace, runs: Path) -> RunDir:
@@ -74,7 +61,7 @@ def search(spec_file: str, seed: int, args: argparse.Namespace, runs: Path) -> R
         "validation.episodes=0",
     ]
     loaded = load_spec(ROOT / "examples" / spec_file, overrides=overrides)
-    outcome = start_run(loaded, runs, args.workers, _Quiet(), ["variation_study"])
+    outcome = start_run(loaded, runs, args.workers, QuietDisplay(), ["variation_study"])
     if outcome.status != "finished":
         raise SystemExit(f"{spec_file} seed {seed}: {outcome.message}")
     return outcome.run

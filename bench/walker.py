@@ -4,7 +4,8 @@ On the standard robot walking straight ahead (open loop, u = 0, 800 control step
 the flat and the hilly example scenarios, best of ``--repeats``, it prints:
 
 - ``build``: compiling the model for a design (MJCF text, compile, heightfield), with and
-  without the path drawn; the heightfield written as XML text instead (``elevation``), and
+  without the path drawn, and for a design with C-legs on all six legs (3 rad arcs of 10
+  capsules, one hinge each); the heightfield written as XML text instead (``elevation``), and
   ``MjSpec`` instead of ``MjModel.from_xml_string``;
 - ``episode``: one episode from a built model, as a Python ``mj_step`` loop with the
   ``Gait`` at each physics step (1 ms x 3, 1.5 ms x 2, 3 ms x 1) against ``mujoco.rollout``
@@ -87,14 +88,18 @@ class Bench:
     def build(self) -> dict[str, float]:
         import mujoco
 
+        from roachevo.design.record import Design, LegDesign
         from roachevo.sim.walker import model_xml
 
         walker = self.walkers[3]
         xml = model_xml(walker.robot, self.design, walker.terrain, None, 0.001)
         spec = mujoco.MjSpec.from_string(xml)
+        arc = {"shape": "c_leg", "arc_radius": 0.025, "arc_angle": 3.0, "joints": 1}
+        c_legs = Design(**arc, middle=LegDesign(**arc), rear=LegDesign(**arc))
         jobs = {
             "build_model": lambda: self.sc.build(self.design),
             "  with the path drawn": lambda: self.sc.build(self.design, True),
+            "  C-legs on all six legs": lambda: self.sc.build(c_legs),
             "  bare compile (MjModel.from_xml_string)": lambda: mujoco.MjModel.from_xml_string(xml),
             "  MjSpec.from_string(xml).compile()": lambda: mujoco.MjSpec.from_string(xml).compile(),
             "  compiling a kept MjSpec": spec.compile,

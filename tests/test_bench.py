@@ -48,8 +48,9 @@ def test_timestep_study_compares_each_step_with_the_finest() -> None:
 def test_evaluate_bench_prints_ratios_and_the_ceiling() -> None:
     out = _bench("evaluate.py", "--designs", "1", "--repeats", "1", "--substeps", "1")
     assert "physics step 3 ms x 1 per 3 ms control step" in out
-    rows = [line.split() for line in out.splitlines() if line.startswith(("flat", "hills"))]
-    assert [" ".join(r[:2]) for r in rows] == ["flat 1", "flat 2", "hills 1", "hills 2"]
+    kinds = ("flat", "hills", "rough")
+    rows = [line.split() for line in out.splitlines() if line.startswith(kinds)]
+    assert [" ".join(r[:2]) for r in rows] == [f"{k} {w}" for k in kinds for w in (1, 2)]
     for row in rows:
         floor, dm, roachevo = (float(v) for v in row[2:5])
         assert floor > 0 and dm > 0 and roachevo > 0

@@ -60,6 +60,17 @@ def test_pareto_runs_killed_and_resumed_equal_the_uninterrupted_run(
     assert landed >= 2 and resumes >= 2
 
 
+def test_the_codesign_example_killed_and_resumed_equals_the_uninterrupted_run(
+    tmp_path: Path,
+) -> None:
+    """Declared genes (tips, C-leg, gait) on rough ground: CMA-ES state, the gene layout and
+    the rough maps drawn per episode survive SIGKILL + resume."""
+    spec = ROOT / "examples" / "codesign-rough.yaml"
+    settings = [*PARETO_SMALL, "--set", "evolution.generations=4"]
+    landed, resumes = crash_test(kills=5, seed=4, workdir=tmp_path, spec=spec, settings=settings)
+    assert landed >= 2 and resumes >= 2
+
+
 def test_a_tpe_run_killed_and_resumed_equals_the_uninterrupted_run(tmp_path: Path) -> None:
     settings = [*SMALL, "--set", "optimiser.kind=tpe"]
     landed, resumes = crash_test(kills=5, seed=3, workdir=tmp_path, settings=settings)

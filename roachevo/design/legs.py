@@ -40,8 +40,11 @@ class LegBuild:
 
 def growth(design: Design, build: LegBuild) -> float:
     """Length every leg's spoke grows by to keep the body level [m]."""
-    joints = [leg.joints for leg in (design.leg(), design.middle, design.rear) if leg is not None]
-    return max(joints) * build.joint_spacing
+    joints = design.joints
+    for leg in (design.middle, design.rear):
+        if leg is not None and leg.joints > joints:
+            joints = leg.joints
+    return joints * build.joint_spacing
 
 
 def spoke_length(leg: LegDesign, build: LegBuild, grow: float) -> float:

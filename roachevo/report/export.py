@@ -6,7 +6,8 @@ design's row; ``standard``: the standard leg's last row; ``front:K``: the search
 pareto run's K-th front member, see :mod:`roachevo.report.front_records`) together with the
 run's validated spec; :func:`replay_evaluation` re-runs it exactly (``roachevo render`` draws
 that). Writers second: :func:`robot_mjcf` (``robot.xml``), :func:`design_yaml_text`
-(``design.yaml``) and :func:`roachevo.report.stl.write_tip_stl` (``tip.stl``).
+(``design.yaml``) and :func:`roachevo.report.stl.write_tip_stl` (``tip.stl``; a C-leg's arc
+as ``leg.stl``, :func:`roachevo.report.stl.write_leg_stl`).
 
 Nothing here unpickles anything: the run is read through its ``spec.yaml`` and its SQLite
 store only (never the checkpoints). MuJoCo is imported only by the functions that build a
@@ -29,29 +30,31 @@ from roachevo.design.constraints import check
 from roachevo.design.record import Design
 from roachevo.report.errors import ReportError
 from roachevo.report.front_records import is_front_pick, member_row, pick_member
-from roachevo.report.stl import write_tip_stl
+from roachevo.report.stl import write_leg_stl, write_tip_stl
 from roachevo.sim.metrics import METRIC_UNITS
+from roachevo.spec.gene_catalog import GAIT_GENES, LEG_GENES
 from roachevo.spec.model import Spec
 from roachevo.spec.yamlio import dump
 from roachevo.store import EvaluationRow, RunDir
 
 DESIGN_CHOICES = ("best", "initial", "standard")
 """The named choices; ``front:K`` (K from 1, a pareto run's front member) is accepted too."""
-DESIGN_UNITS = {
-    "primitive": "-",
-    "height": "m",
-    "width": "m",
-    "mass": "kg",
-    "spring_constant": "N m/rad",
-    "joints": "-",
-}
+DESIGN_UNITS = {info.field: info.unit or "-" for info in LEG_GENES + GAIT_GENES}
 DESIGN_NOTES = {
-    "primitive": "cube | cylinder | sphere",
+    "primitive": "cube | cylinder | sphere | capsule | ellipsoid",
     "height": "m, tip extent along the leg (sphere: diameter)",
-    "width": "m, cube side | cylinder diameter | sphere diameter",
+    "width": "m, cube side | cylinder, capsule, ellipsoid diameter | sphere diameter",
     "mass": "kg, each redesigned tip",
     "spring_constant": "N m/rad, stiffness of each compliant hinge",
     "joints": "compliant hinges per redesigned leg (0 = rigid tip)",
+    "shape": "spoke | c_leg",
+    "middle": "the middle pair's legs",
+    "rear": "the rear pair's legs",
+} | {
+    info.field: f"{info.unit}, {info.label}"
+    for info in LEG_GENES + GAIT_GENES
+    if info.field not in ("primitive", "height", "width", "mass", "spring_constant", "joints")
+    and not info.categorical
 }
 _ELEVATION = "@ROACHEVO_ELEVATION@"
 FloatVec = NDArray[np.float64]
@@ -237,6 +240,19 @@ def _evaluation_record(chosen: ChosenEvaluation) -> dict[str, Any]:
     }
 
 
+def _design_lines(values: dict[str, Any], indent: str) -> list[str]:
+    """``name: value  # unit, note`` lines of a design dict; nested leg groups indented."""
+    lines = []
+    for name, value in values.items():
+        if isinstance(value, dict):
+            lines.append(f"{indent}{name}:".ljust(34) + f"# {DESIGN_NOTES[name]}")
+            lines += _design_lines(value, indent + "  ")
+            continue
+        entry = f"{indent}{name}: {_scalar(value)}"
+        lines.append(f"{entry.ljust(max(34, len(entry) + 2))}# {DESIGN_NOTES[name]}")
+    return lines
+
+
 def design_yaml_text(chosen: ChosenEvaluation) -> str:
     """``design.yaml``: the design under ``design:`` (what ``--design FILE`` reads), with units,
     its constraint ratios and margins, the stored objective and metrics, and the run."""
@@ -248,9 +264,7 @@ def design_yaml_text(chosen: ChosenEvaluation) -> str:
         "# SI units; `roachevo evaluate SPEC --design design.yaml` reads it.",
         "design:",
     ]
-    for name, value in design.to_dict().items():
-        entry = f"  {name}: {_scalar(value)}"
-        lines.append(f"{entry.ljust(max(34, len(entry) + 2))}# {DESIGN_NOTES[name]}")
+    lines += _design_lines(design.to_dict(), "  ")
     constraints = {
         **feasibility.as_dict(),
         "max_volume_ratio": feasibility.max_volume_ratio,
@@ -332,19 +346,27 @@ class ExportResult:
 def export_run(
     run_dir: str | Path, out: str | Path, which: str = "best", units: str = "m"
 ) -> ExportResult:
-    """Write ``robot.xml``, ``design.yaml`` and ``tip.stl`` for one stored design into ``out``."""
+    """Write ``robot.xml``, ``design.yaml`` and ``tip.stl`` for one stored design into ``out``,
+    and ``leg.stl`` (:func:`~roachevo.report.stl.write_leg_stl`) when its front legs are
+    C-legs: the front pair's tip and arc, each in its own frame."""
     if units not in ("m", "mm"):
         raise ReportError(f"--units must be m or mm, got {units!r}")
     chosen = choose_evaluation(run_dir, which)
     target = prepare_out_dir(out)
-    files = (target / "robot.xml", target / "design.yaml", target / "tip.stl")
+    d = chosen.design
+    c_leg = d.shape == "c_leg"
+    names = ("robot.xml", "design.yaml", "tip.stl") + (("leg.stl",) if c_leg else ())
+    files = tuple(target / name for name in names)
     try:
         _atomic_text(files[0], robot_mjcf(chosen))
         _atomic_text(files[1], design_yaml_text(chosen))
-        d = chosen.design
         partial = files[2].with_name(".tip.stl.tmp")
         triangles = write_tip_stl(partial, d.primitive, d.height, d.width, units)
         partial.replace(files[2])
+        if c_leg:
+            partial = files[3].with_name(".leg.stl.tmp")
+            write_leg_stl(partial, d.arc_radius, d.arc_angle, d.thickness, units)
+            partial.replace(files[3])
     except OSError as exc:
         raise ReportError(f"{target}: cannot write: {exc.strerror or exc}") from None
     return ExportResult(chosen, files, triangles)

@@ -212,18 +212,38 @@ def tracking_views(qpos: NDArray[np.float64], dt: float, rows: list[int]) -> lis
     ]
 
 
+def leg_box(model: Any, data: Any, leg: str) -> tuple[NDArray[np.float64], float]:
+    """(centre [m], half-diagonal [m]) of a box around every geom of leg ``leg`` (the
+    ``leg_<leg>`` body and its descendants: structure and tip, any shape), from the geoms'
+    bounding spheres at ``data``'s kinematics."""
+    import mujoco
+
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"leg_{leg}")
+    bodies = {root}
+    for b in range(root + 1, model.nbody):  # MuJoCo numbers a body after its parent
+        if int(model.body_parentid[b]) in bodies:
+            bodies.add(b)
+    geoms = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in bodies]
+    centres, bound = data.geom_xpos[geoms], model.geom_rbound[geoms][:, None]
+    low, high = (centres - bound).min(axis=0), (centres + bound).max(axis=0)
+    return (low + high) / 2.0, float(np.linalg.norm(high - low) / 2.0)
+
+
 def closeup_view(model: Any, qpos: NDArray[np.float64], design: Any) -> View:
-    """Close to the front legs, from ahead and to the left, at the state ``qpos``."""
+    """Close to the front legs, from ahead and to the left, at the state ``qpos``: looking at
+    the whole front legs (spoke or C-leg, with the tip), far enough that the nearer (left)
+    one fits the 45 deg view with a margin, and no nearer than the tips' own framing (0.08 m
+    + 5 x the larger of the tip's height and width)."""
     import mujoco
 
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
-    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"tip_front_{s}") for s in LR]
-    left, right = data.geom_xpos[ids[0]], data.geom_xpos[ids[1]]
+    (left, radius), (right, _) = (leg_box(model, data, f"front_{s}") for s in LR)
     x, y, z = (0.6 * left + 0.4 * right).tolist()
     yaw = float(np.degrees(yaw_of(qpos[None, :])[0]))
-    return View((x, y, z), yaw + 215.0, -12.0, 0.08 + 5.0 * max(design.height, design.width))
+    distance = max(0.08 + 5.0 * max(design.height, design.width), 4.0 * radius)
+    return View((x, y, z), yaw + 215.0, -12.0, distance)
 
 
 def _key_direction(view: View) -> NDArray[np.float64]:

@@ -1,4 +1,4 @@
-"""Binary STL of a leg-tip primitive, written with numpy (no mesh library).
+"""Binary STL of a leg-tip primitive or a C-leg, written with numpy (no mesh library).
 
 The tip is centred on the origin with the leg axis along z, in the sizes of
 :func:`roachevo.design.record.tip_volume`:
@@ -7,7 +7,15 @@ The tip is centred on the origin with the leg axis along z, in the sizes of
 - ``cylinder``: diameter ``width``, length ``height`` along z, ``segments`` sides,
   ``4 * segments`` triangles;
 - ``sphere``: diameter ``height``, a UV sphere of ``segments`` meridians and
-  ``segments / 2`` parallels, ``segments * (segments - 2)`` triangles.
+  ``segments / 2`` parallels, ``segments * (segments - 2)`` triangles;
+- ``capsule``: diameter ``width``, overall length ``height`` along z: a ``segments``-sided
+  tube closed by two UV hemispheres, ``segments ** 2`` triangles (the sphere's when
+  ``width == height``);
+- ``ellipsoid``: the UV sphere scaled to semi-axes ``width / 2``, ``width / 2``, ``height / 2``.
+
+:func:`write_leg_stl` writes a C-leg's arc the same way (:func:`c_leg_mesh`: the capsule's
+tube bent along the arc, with hemispherical ends; its volume is ``c_leg_volume`` less the
+faceting error).
 
 Meshes are closed (every edge is shared by exactly two triangles, traversed once in each
 direction) and wound counter-clockwise seen from outside, so the facet normals point outwards
@@ -91,6 +99,65 @@ def sphere_mesh(diameter: float, segments: int) -> tuple[FloatArray, IntArray]:
     return vertices, np.vstack(faces).astype(np.int64)
 
 
+def tube_mesh(
+    centres: FloatArray, tangents: FloatArray, normal: FloatArray, radius: float, segments: int
+) -> tuple[FloatArray, IntArray]:
+    """A tube of ``radius`` around a planar centre line, closed by hemispheres: a sphere
+    swept along ``centres`` (K, 3) with unit ``tangents`` (K, 3); ``normal`` is the unit
+    normal of the line's plane. Each station and each of the ``segments / 4 - 1`` latitude
+    rings of a cap is a ring of ``segments`` vertices; a pole closes each cap."""
+    angle = 2.0 * math.pi * np.arange(segments) / segments
+    cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    lat = 0.5 * math.pi * np.arange(1, segments // 4) / (segments // 4)  # pole -> equator
+
+    def ring(centre: FloatArray, tangent: FloatArray, rho: float) -> FloatArray:
+        return np.asarray(centre + rho * (cos * normal + sin * np.cross(tangent, normal)))
+
+    t0, t1, c0, c1 = tangents[0], tangents[-1], centres[0], centres[-1]
+    rings = [ring(c0 - radius * math.cos(a) * t0, t0, radius * math.sin(a)) for a in lat]
+    rings += [ring(c, t, radius) for c, t in zip(centres, tangents, strict=True)]
+    rings += [ring(c1 + radius * math.cos(a) * t1, t1, radius * math.sin(a)) for a in lat[::-1]]
+    poles = np.array([c0 - radius * t0, c1 + radius * t1])
+    vertices = np.vstack([*rings, poles])
+    n, count = segments, len(rings)
+    i = np.arange(n)
+    j = (i + 1) % n
+    faces = [np.column_stack([np.full(n, count * n), j, i])]  # the start pole's fan
+    for k in range(count - 1):
+        a, b = k * n + i, k * n + j
+        faces += [np.column_stack([a, b, b + n]), np.column_stack([a, b + n, a + n])]
+    last = (count - 1) * n
+    faces.append(np.column_stack([np.full(n, count * n + 1), last + i, last + j]))
+    faces_array = np.vstack(faces).astype(np.int64)
+    if enclosed_volume(vertices[faces_array]) < 0.0:  # wound inwards: turn every triangle
+        faces_array = faces_array[:, ::-1].copy()
+    return vertices, faces_array
+
+
+def capsule_mesh(diameter: float, length: float, segments: int) -> tuple[FloatArray, IntArray]:
+    """A centred capsule along z, ``length`` overall (caps included), inscribed polygonal."""
+    half = (length - diameter) / 2.0
+    if half <= 0.0:  # a ball (as the simulated tip is)
+        return sphere_mesh(diameter, segments)
+    centres = np.array([[0.0, 0.0, -half], [0.0, 0.0, half]])
+    tangents = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    return tube_mesh(centres, tangents, np.array([1.0, 0.0, 0.0]), diameter / 2.0, segments)
+
+
+def c_leg_mesh(
+    arc_radius: float, arc_angle: float, thickness: float, segments: int
+) -> tuple[FloatArray, IntArray]:
+    """A C-leg's arc (:mod:`roachevo.sim.legs_mjcf`): it starts at the origin heading down
+    (-z) and bends towards +x in the x-z plane, centre at (``arc_radius``, 0, 0); a tube of
+    diameter ``thickness`` with hemispherical ends, one station per 2 pi / ``segments`` rad."""
+    stations = max(2, math.ceil(arc_angle / (2.0 * math.pi) * segments) + 1)
+    a = np.linspace(0.0, arc_angle, stations)
+    zero = np.zeros_like(a)
+    centres = np.column_stack([arc_radius * (1.0 - np.cos(a)), zero, -arc_radius * np.sin(a)])
+    tangents = np.column_stack([np.sin(a), zero, -np.cos(a)])
+    return tube_mesh(centres, tangents, np.array([0.0, 1.0, 0.0]), thickness / 2.0, segments)
+
+
 def tip_mesh(
     primitive: str, height: float, width: float, segments: int = DEFAULT_SEGMENTS
 ) -> tuple[FloatArray, IntArray]:
@@ -103,6 +170,11 @@ def tip_mesh(
         return cylinder_mesh(width, height, segments)
     if primitive == "sphere":
         return sphere_mesh(height, segments)
+    if primitive == "capsule":
+        return capsule_mesh(min(width, height), height, segments)
+    if primitive == "ellipsoid":
+        vertices, faces = sphere_mesh(1.0, segments)
+        return vertices * (width, width, height), faces
     raise ValueError(f"unknown primitive {primitive!r}")
 
 
@@ -134,6 +206,30 @@ def write_tip_stl(
     scale = UNIT_SCALE[units]
     vertices, faces = tip_mesh(primitive, height * scale, width * scale, segments)
     header = f"roachevo tip, units {units}: {primitive} height {height:.6g} m width {width:.6g} m"
+    Path(path).write_bytes(stl_bytes(vertices, faces, header))
+    return len(faces)
+
+
+def write_leg_stl(
+    path: str | Path,
+    arc_radius: float,
+    arc_angle: float,
+    thickness: float,
+    units: str = "m",
+    segments: int = DEFAULT_SEGMENTS,
+) -> int:
+    """Write a C-leg's arc (sizes in m, see :func:`c_leg_mesh`) to ``path`` in ``units``;
+    the triangle count."""
+    if units not in UNIT_SCALE:
+        raise ValueError(f"units must be one of {', '.join(UNIT_SCALE)}, got {units!r}")
+    if segments < 8 or segments % 4:
+        raise ValueError(f"segments must be a multiple of 4 and >= 8, got {segments}")
+    scale = UNIT_SCALE[units]
+    vertices, faces = c_leg_mesh(arc_radius * scale, arc_angle, thickness * scale, segments)
+    header = (
+        f"roachevo C-leg, units {units}: arc radius {arc_radius:.6g} m angle {arc_angle:.6g} "
+        f"rad thickness {thickness:.6g} m"
+    )
     Path(path).write_bytes(stl_bytes(vertices, faces, header))
     return len(faces)
 

@@ -10,6 +10,9 @@ this process, before any backend starts: workers are built from the resolved spe
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 from roachevo.design.genome import design_from_tip
 from roachevo.seeding import REFERENCE, derive_seed
 from roachevo.sim.episode import Scenario
@@ -30,11 +33,38 @@ def reference_seeds(spec: Spec) -> list[int]:
     return [derive_seed(0, REFERENCE, e) for e in range(spec.evaluation.episodes)]
 
 
+def with_reference(loaded: LoadedSpec, point: Mapping[Any, float]) -> LoadedSpec:
+    """``loaded`` with ``objective.reference`` set to ``point``."""
+    return with_reference(loaded, point)
+
+
+def resolve_references(studies: list[LoadedSpec]) -> list[LoadedSpec]:
+    """:func:`resolve_reference` of specs that differ only in seed and name: the reference
+    does not depend on the seed, so the standard leg is measured once for all of them."""
+    if not studies:
+        return []
+    first = resolve_reference(studies[0])
+    objective = first.spec.objective
+    if not isinstance(objective, ParetoObjective) or objective.reference is None:
+        return [first, *studies[1:]]
+    point = dict(objective.reference)
+    return [
+        first,
+        *(s if _set(s) else with_reference(s, point) for s in studies[1:]),
+    ]
+
+
+def _set(loaded: LoadedSpec) -> bool:
+    objective = loaded.spec.objective
+    return not isinstance(objective, ParetoObjective) or objective.reference is not None
+
+
 def resolve_reference(loaded: LoadedSpec) -> LoadedSpec:
     """``loaded`` with its pareto reference filled in (unchanged when set or not pareto)."""
-    objective = loaded.spec.objective
-    if not isinstance(objective, ParetoObjective) or objective.reference is not None:
+    if _set(loaded):
         return loaded
+    objective = loaded.spec.objective
+    assert isinstance(objective, ParetoObjective)
     spec = loaded.spec
     terms = [ObjectiveTerm(metric=m, weight=1.0) for m in objective.metrics]
     measuring = spec.model_copy(update={"objective": WeightedObjective(terms=terms)})
@@ -52,6 +82,4 @@ def resolve_reference(loaded: LoadedSpec) -> LoadedSpec:
             f"objective.reference: the standard leg's {', '.join(bad)} is not positive; "
             "set the reference point yourself"
         )
-    data = loaded.resolved
-    data["objective"]["reference"] = point
-    return LoadedSpec(Spec.model_validate(data), loaded.source)
+    return with_reference(loaded, point)

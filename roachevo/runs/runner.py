@@ -27,7 +27,7 @@ from roachevo.evolve.events import (
 from roachevo.evolve.front_validation import front_candidates
 from roachevo.evolve.loop import Evolution
 from roachevo.evolve.validation import distinct_best, validate, validation_seeds
-from roachevo.runs.reference import resolve_reference
+from roachevo.runs.reference import resolve_reference, resolve_references
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
 from roachevo.spec.model import Spec
@@ -158,6 +158,20 @@ class StoreWriter:
             self.saved_generation = generation
 
 
+class QuietDisplay:
+    """A display that shows nothing: for scripts and benchmarks that print their own progress
+    (a display is a context manager called with every loop event)."""
+
+    def __enter__(self) -> QuietDisplay:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def __call__(self, event: object) -> None:
+        return None
+
+
 @dataclass(frozen=True)
 class Outcome:
     """How a run ended."""
@@ -198,7 +212,7 @@ def start_study(
     differ only in ``seed`` and ``name``, so the workers' scenario is the same for all.
     """
     outcomes: list[Outcome] = []
-    studies = [resolve_reference(loaded) for loaded in studies]
+    studies = resolve_references(studies)
     with make_backend(studies[0].spec, workers) as backend:
         for loaded in studies:
             path = runs_dir / loaded.spec.name

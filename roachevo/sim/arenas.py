@@ -1,4 +1,6 @@
-"""Arenas: the floor the walker walks on (flat plane or a heightfield of smooth hills).
+"""Arenas: the floor the walker walks on: a flat plane, a heightfield of smooth hills, and
+the ground that tests legs (:mod:`roachevo.sim.ground`): a rough heightfield, bars or stairs
+across the path (box geoms), an incline (tilted gravity over the plane).
 
 The heightfield is generated with numpy from ``np.random.default_rng(seed)`` and written into
 ``model.hfield_data`` *after* compiling (formatting it as XML text costs ~7 ms per build).
@@ -19,9 +21,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from roachevo.design.record import coerce_numbers
+from roachevo.sim import ground
+from roachevo.sim.ground import StepProfile, Steps
 
 FloatArray = NDArray[np.float64]
-TerrainKind = Literal["flat", "hills"]
+TerrainKind = Literal["flat", "hills", "rough", "steps", "slope"]
+KINDS: tuple[str, ...] = ("flat", "hills", "rough", "steps", "slope")
+HEIGHTFIELDS = ("hills", "rough")
+DEFAULT_RESOLUTION = {"rough": 0.01}  # m; every other kind: 0.025
+MAX_SLOPE = 30.0  # deg
 
 FLOOR_NAME = "floor"
 HFIELD_NAME = "terrain"
@@ -37,16 +45,25 @@ class TerrainParams:
     """The floor.
 
     Attributes:
-        kind: ``"flat"`` (a plane at z = 0) or ``"hills"`` (a heightfield).
-        amplitude: hills: peak |height| of the hills (m).
+        kind: ``"flat"`` (a plane at z = 0), ``"hills"`` or ``"rough"`` (heightfields),
+            ``"steps"`` (bars or stairs across +x) or ``"slope"`` (an incline).
+        amplitude: hills, rough: peak |height| (m).
         wavelength: hills: typical distance between hill tops (m).
-        size: hills: side of the square heightfield centred on the origin (m).
-        seed: hills: seed of the random generator of the hills.
+        size: hills, rough, steps: side of the square arena centred on the origin (m).
+        seed: hills, rough: seed of the random generator of the map.
         friction: sliding friction coefficient of the floor; a robot-floor contact uses the
             geometric mean of this and the robot's (see :func:`arena_xml`).
-        resolution: hills: grid spacing of the heightfield (m).
-        flat_radius: hills: radius of a flat disc around the origin (the start area) (m);
-            the hills blend in smoothly over the next ``flat_radius`` metres. 0 disables it.
+        resolution: hills, rough: grid spacing of the heightfield (m); 0 = the kind's default
+            (rough 0.01, hills 0.025). rough needs ``resolution <= correlation_length / 2``.
+        flat_radius: hills, rough: radius of a flat disc around the origin (the start area)
+            (m); the map blends in smoothly over the next ``flat_radius`` metres. 0 disables it.
+        correlation_length: rough: distance at which the heights' correlation falls to 1/e (m).
+        step_height: steps: height of a bar, or rise of a stair (m).
+        step_spacing: steps: distance between the starts of neighbouring bars or stairs (m).
+        step_depth: steps: length of a bar along x (m); unused by stairs.
+        step_start: steps: x where the first bar or stair begins (m).
+        step_profile: steps: ``"bars"`` (up and down) or ``"stairs"`` (up at every step).
+        slope: slope: incline angle, positive = uphill along +x (deg), within +-30.
     """
 
     kind: TerrainKind = "flat"
@@ -55,35 +72,57 @@ class TerrainParams:
     size: float = 4.0
     seed: int = 0
     friction: float = 0.8
-    resolution: float = 0.025
+    resolution: float = 0.0
     flat_radius: float = 0.1
+    correlation_length: float = 0.03
+    step_height: float = 0.01
+    step_spacing: float = 0.15
+    step_depth: float = 0.05
+    step_start: float = 0.15
+    step_profile: StepProfile = "bars"
+    slope: float = 0.0
 
     def __post_init__(self) -> None:
         coerce_numbers(self)
-        if self.kind not in ("flat", "hills"):
-            raise ValueError(f"terrain kind must be 'flat' or 'hills', got {self.kind!r}")
-        for name in ("wavelength", "size", "friction", "resolution"):
+        if self.kind not in KINDS:
+            raise ValueError(f"terrain kind must be one of {KINDS}, got {self.kind!r}")
+        if self.resolution == 0.0:
+            object.__setattr__(self, "resolution", DEFAULT_RESOLUTION.get(self.kind, 0.025))
+        positive = ("wavelength", "size", "friction", "resolution", "correlation_length")
+        for name in (*positive, "step_height", "step_spacing", "step_depth"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"terrain {name} must be > 0, got {getattr(self, name)}")
         if self.amplitude < 0.0 or self.flat_radius < 0.0:
             raise ValueError("terrain amplitude and flat_radius must be >= 0")
-        if self.kind == "hills" and self.size / self.resolution > 2000:
+        if self.kind in HEIGHTFIELDS and self.size / self.resolution > 2000:
             raise ValueError("heightfield too fine: size / resolution must be <= 2000")
+        if self.kind == "rough" and self.resolution > self.correlation_length / 2:
+            raise ValueError(
+                f"rough terrain resolution {self.resolution:g} m does not resolve its "
+                f"correlation_length {self.correlation_length:g} m: needs <= half of it"
+            )
+        if self.step_profile not in ("bars", "stairs"):
+            raise ValueError(f"step_profile must be 'bars' or 'stairs', not {self.step_profile!r}")
+        if not -MAX_SLOPE <= self.slope <= MAX_SLOPE:
+            raise ValueError(f"slope must be within +-{MAX_SLOPE:g} deg, got {self.slope:g}")
 
 
 @dataclass(frozen=True, eq=False)
 class Terrain:
-    """A generated floor. For ``flat`` the grid is ``None`` and the height is 0 everywhere.
+    """A generated floor. For ``flat`` and ``slope`` the grid is ``None`` and the height is 0
+    everywhere (a slope is flat in its own frame: :func:`gravity_attribute`); for ``steps``
+    the grid is ``None`` and ``steps`` holds the bars' step function.
 
     ``heights[r, c]`` (m) is the height at x = xs[c], y = ys[r] (MuJoCo's layout).
     """
 
     params: TerrainParams
     heights: FloatArray | None = field(default=None, repr=False)
+    steps: Steps | None = field(default=None, repr=False)
 
     @property
     def is_flat(self) -> bool:
-        return self.heights is None
+        return self.heights is None and self.steps is None
 
     @property
     def n(self) -> int:
@@ -111,7 +150,7 @@ class Terrain:
         """Terrain height (m) at world (x, y), clamped outside the grid; ~2 us, no numpy ops."""
         h = self.heights
         if h is None:
-            return 0.0
+            return 0.0 if self.steps is None else self.steps.height(x, y)
         n, half = h.shape[0], 0.5 * self.params.size
         cell = self.params.size / (n - 1)
         gx = min(max((x + half) / cell, 0.0), n - 1.0)
@@ -129,7 +168,7 @@ class Terrain:
         """Vectorised :meth:`height` over arrays of x and y (same shape)."""
         x = np.asarray(x, dtype=float)
         if self.heights is None:
-            return np.zeros_like(x)
+            return np.zeros_like(x) if self.steps is None else self.steps.height_many(x, y)
         h = self.heights
         n = h.shape[0]
         cell = self.params.size / (n - 1)
@@ -184,12 +223,36 @@ def _start_disc(n: int, size: float, flat_radius: float) -> FloatArray:
 @lru_cache(maxsize=64)
 def make_terrain(params: TerrainParams) -> Terrain:
     """Generate (and cache, the 64 most recent) the terrain of ``params``; deterministic in
-    ``params.seed``. A fresh hill map per episode misses the cache; generating it is cheap."""
-    if params.kind == "flat":
-        return Terrain(params)
-    heights = _hills(params)
+    ``params.seed``. A fresh hill or rough map per episode misses the cache; generating it is
+    cheap (hills about 1 ms, rough about 4 ms for the default maps)."""
+    p = params
+    if p.kind in ("flat", "slope"):
+        return Terrain(p)
+    if p.kind == "steps":
+        layout = ground.step_layout(
+            p.step_profile, p.step_height, p.step_spacing, p.step_depth, p.step_start, p.size
+        )
+        return Terrain(p, steps=layout)
+    if p.kind == "rough":
+        heights = ground.rough_heights(
+            p.size, p.resolution, p.amplitude, p.correlation_length, p.seed
+        )
+        if p.flat_radius > 0.0:
+            heights *= _start_disc(heights.shape[0], p.size, p.flat_radius)
+    else:
+        heights = _hills(p)
     heights.setflags(write=False)
-    return Terrain(params, heights)
+    return Terrain(p, heights)
+
+
+def gravity_attribute(terrain: Terrain) -> str:
+    """The ``<option>`` attribute that tilts gravity for a ``slope`` (``""`` otherwise): the
+    plane z = 0 becomes an incline of ``slope`` degrees rising along +x (see
+    :func:`roachevo.sim.ground.slope_gravity`)."""
+    if terrain.params.kind != "slope":
+        return ""
+    gx, gy, gz = ground.slope_gravity(terrain.params.slope)
+    return f' gravity="{gx!r} {gy!r} {gz!r}"'
 
 
 def arena_xml(
@@ -197,7 +260,9 @@ def arena_xml(
 ) -> tuple[str, str]:
     """(asset XML, worldbody XML) of the floor and the optional visual path.
 
-    The floor has contype=1 conaffinity=2: it collides with the robot's geoms
+    The floor is a plane (flat, slope), a heightfield (hills, rough), or a plane with one box
+    geom per bar or stair (steps, named ``floor_step{i}``, same surface). The floor has
+    contype=1 conaffinity=2: it collides with the robot's geoms
     (contype=2 conaffinity=1) and the robot's geoms never collide with one another. It has
     priority 1, so its friction alone sets a contact's: the geometric mean
     ``sqrt(terrain.friction * robot_friction)`` (MuJoCo's own rule would be the max).
@@ -205,12 +270,14 @@ def arena_xml(
     p = terrain.params
     mu = p.friction if robot_friction is None else math.sqrt(p.friction * robot_friction)
     surface = f'contype="1" conaffinity="2" condim="3" priority="1" friction="{mu!r} 0.005 0.0001"'
-    if terrain.is_flat:
+    if terrain.heights is None:
         asset = ""
         floor = (
             f'<geom name="{FLOOR_NAME}" type="plane" size="0 0 0.05" {surface} '
             'rgba="0.55 0.6 0.55 1"/>'
         )
+        if terrain.steps is not None:
+            floor += terrain.steps.boxes_xml(FLOOR_NAME, surface)
     else:
         half = p.size / 2
         asset = (
@@ -247,7 +314,7 @@ def path_xml(terrain: Terrain, path_points: FloatArray | None) -> str:
 
 def fill_hfield(model: mujoco.MjModel, terrain: Terrain) -> None:
     """Write the terrain grid into a compiled model's (empty) heightfield."""
-    if terrain.is_flat:
+    if terrain.heights is None:
         return
     hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, HFIELD_NAME)
     adr, nrow, ncol = model.hfield_adr[hid], model.hfield_nrow[hid], model.hfield_ncol[hid]
@@ -258,10 +325,13 @@ def fill_hfield(model: mujoco.MjModel, terrain: Terrain) -> None:
 
 _BOX, _SPHERE = int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_SPHERE)
 _CAPSULE, _CYLINDER = int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)
+_ELLIPSOID = int(mujoco.mjtGeom.mjGEOM_ELLIPSOID)
 
 
 def _lowest_points(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> FloatArray:
-    """World points among which a geom's lowest point lies (box/sphere/capsule/cylinder)."""
+    """World points among which a geom's lowest point lies (box/sphere/capsule/cylinder/
+    ellipsoid; an ellipsoid's is its support point ``c + R A^2 d / |A d|`` in the local
+    downward direction ``d = R^T (0, 0, -1)``, ``A`` = diag(semi-axes))."""
     c, rot, size = data.geom_xpos[geom], data.geom_xmat[geom].reshape(3, 3), model.geom_size[geom]
     kind = int(model.geom_type[geom])
     down = np.array([0.0, 0.0, -1.0])
@@ -270,6 +340,9 @@ def _lowest_points(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> Flo
         return np.asarray(c + (signs * size) @ rot.T)
     if kind == _SPHERE:
         return np.asarray((c + size[0] * down)[None, :])
+    if kind == _ELLIPSOID:
+        scaled = size * (rot.T @ down)  # A d
+        return np.asarray((c + rot @ (size * scaled) / np.linalg.norm(scaled))[None, :])
     if kind not in (_CAPSULE, _CYLINDER):
         raise ValueError(f"geom type {kind} not supported")
     ends = c + np.outer([-1.0, 1.0], size[1] * rot[:, 2])

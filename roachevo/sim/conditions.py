@@ -1,27 +1,30 @@
 """Episode conditions: draw what varies from an episode's seed, and apply it to the scenario.
 
 ``draw(conditions, seed)`` turns the spec's ``conditions`` section into one episode's values,
-a flat ``{name: value}`` mapping in SI units (names below). Every name owns one fixed position
+a flat ``{name: value}`` mapping in the units below. Every name owns one fixed position
 of ``SeedSequence(seed, spawn_key=(CONDITION_STREAM,)).generate_state(len(UNITS), uint64)``,
 turned into a uniform ``u`` in [0, 1) (53 bits), so adding, removing or changing one entry
 never changes another entry's draw, and a design's episode is a pure function of (spec,
 design, seed). ``apply(scenario, values)`` gives the episode's scenario and start: a new
 terrain, robot or controller where a value changed, the nominal objects otherwise.
 
-=================  ============================================  ======
-name               what                                          unit
-=================  ============================================  ======
-terrain_seed       seed of the hill map                          -
-amplitude          peak hill height                              m
-wavelength         distance between hill crests                  m
-friction           ground sliding friction                       -
-position_noise     std of the Gaussian start offset (x and y)    m
-heading_noise      std of the Gaussian start heading offset      rad
-gait_phase         gait phase at the start, both sides           rad
-payload            mass at the body's centre                     kg
-torque_scale       multiplier of the hip torque limit            -
-line_noise         std of the line sensor's offset noise         m
-=================  ============================================  ======
+==================  ============================================  ======
+name                what                                          unit
+==================  ============================================  ======
+terrain_seed        seed of the hill or rough map                 -
+amplitude           peak hill or bump height                      m
+wavelength          distance between hill crests                  m
+friction            ground sliding friction                       -
+position_noise      std of the Gaussian start offset (x and y)    m
+heading_noise       std of the Gaussian start heading offset      rad
+gait_phase          gait phase at the start, both sides           rad
+payload             mass at the body's centre                     kg
+torque_scale        multiplier of the hip torque limit            -
+line_noise          std of the line sensor's offset noise         m
+correlation_length  bump size of the rough map                    m
+step_height         height of the bars, rise of the stairs        m
+slope               incline along +x (positive = uphill)          deg
+==================  ============================================  ======
 """
 
 from __future__ import annotations
@@ -56,8 +59,20 @@ UNITS: dict[str, str] = {
     "payload": "kg",
     "torque_scale": "-",
     "line_noise": "m",
+    "correlation_length": "m",  # appended after line_noise: never insert above
+    "step_height": "m",
+    "slope": "deg",
 }
 _NAMES = {("terrain", "seed"): "terrain_seed"}
+# conditions that set the TerrainParams field of the same name
+TERRAIN_FIELDS = (
+    "amplitude",
+    "wavelength",
+    "friction",
+    "correlation_length",
+    "step_height",
+    "slope",
+)
 _POSITION = {name: i for i, name in enumerate(UNITS)}  # never reorder: it is the seed scheme
 
 
@@ -111,7 +126,7 @@ def apply(scenario: Scenario, values: dict[str, float]) -> tuple[Scenario, Start
     terrain_update: dict[str, Any] = {}
     if "terrain_seed" in values:
         terrain_update["seed"] = int(values["terrain_seed"])
-    for name in ("amplitude", "wavelength", "friction"):
+    for name in TERRAIN_FIELDS:
         if name in values:
             terrain_update[name] = values[name]
     robot_update: dict[str, Any] = {}

@@ -33,6 +33,29 @@ def terrain_from_spec(terrain: world.Terrain) -> TerrainParams:
             seed=terrain.seed,
             friction=terrain.friction,
         )
+    if isinstance(terrain, world.RoughTerrain):
+        return TerrainParams(
+            kind="rough",
+            amplitude=terrain.amplitude,
+            correlation_length=terrain.correlation_length,
+            resolution=terrain.resolution,
+            size=terrain.size,
+            seed=terrain.seed,
+            friction=terrain.friction,
+        )
+    if isinstance(terrain, world.StepsTerrain):
+        return TerrainParams(
+            kind="steps",
+            step_height=terrain.height,
+            step_spacing=terrain.spacing,
+            step_depth=terrain.depth,
+            step_start=terrain.start,
+            step_profile=terrain.profile,
+            size=terrain.size,
+            friction=terrain.friction,
+        )
+    if isinstance(terrain, world.SlopeTerrain):
+        return TerrainParams(kind="slope", slope=terrain.angle, friction=terrain.friction)
     return TerrainParams(kind="flat", friction=terrain.friction)
 
 

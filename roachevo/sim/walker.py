@@ -2,11 +2,13 @@
 
 Body frame: x forward, y left, z up. Each hip is a hinge about the body's y axis; angle 0 is
 the leg pointing straight down and a positive angle swings the tip backwards under the body,
-so the hip angles grow without bound while walking forwards. See docs/simulation.md.
+so the hip angles grow without bound while walking forwards. The legs (spokes, C-legs, tips,
+compliant hinges) are built by :mod:`roachevo.sim.legs_mjcf`. See docs/simulation.md.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -14,8 +16,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from roachevo.design import legs
 from roachevo.design.record import Design, coerce_numbers
-from roachevo.sim import arenas
+from roachevo.sim import arenas, legs_mjcf
 from roachevo.sim.arenas import Terrain, TerrainParams
 
 FloatArray = NDArray[np.float64]
@@ -31,24 +34,25 @@ ROBOT_CONTACT = 'contype="2" conaffinity="1"'  # collides with the floor (1/2) o
 START_GAP = 1e-4  # m between the lowest robot point and the terrain in the initial state
 MAX_SPEED = 5.0  # m/s of the torso: faster is "flung away"
 MAX_SPIN = 200.0  # rad/s of the torso
-KNEE_STOP = 0.5 * math.pi  # rad, end stops of the compliant hinges
-KNEE_MIN_DAMPING = 1e-4  # N m s/rad
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 TWO_PI = 2.0 * math.pi
 PAYLOAD_RADIUS = 0.01  # m, the payload sphere at the body's centre (no contacts)
+GAIT_FIELDS = ("gait_frequency", "duty", "stance_sweep", "steer_gain")  # a design may set
 
 
 @dataclass(frozen=True)
 class RobotParams:
     """The robot, SI units (m, kg, s, rad, N m). Defaults: an OpenRoACH-sized hexapod.
 
-    Every leg's spoke is ``leg_length + design.joints * joint_spacing`` long (hip axis to the
-    tip's attachment); the tip extends beyond it. Gait: a Buehler clock, each leg sweeps
-    ``stance_sweep`` centred on straight down during the fraction ``duty`` of a revolution and
-    swings over the top during the rest, the speed changes smoothed over ``clock_smoothing``
-    rad of phase. Hip servo: ``kp (target - q) - kv dq``, clamped to ``max_torque``;
-    ``hip_armature`` is the motor's reflected rotor inertia. ``payload`` [kg] is a point-like
-    mass at the body's centre (a 1 cm sphere without contacts; none when 0).
+    A standard spoke is ``leg_length`` (grown by ``joint_spacing`` per joint of the design's
+    most-jointed leg) long, hip axis to the tip's attachment, and weighs ``leg_mass``; the tip
+    extends beyond it (:mod:`roachevo.sim.legs_mjcf`, :mod:`roachevo.design.legs`). A design's
+    gait values replace the gait fields here (:func:`design_robot`). Gait: a Buehler clock,
+    each leg sweeps ``stance_sweep`` centred on straight down during the fraction ``duty`` of a
+    revolution and swings over the top during the rest, the speed changes smoothed over
+    ``clock_smoothing`` rad of phase. Hip servo: ``kp (target - q) - kv dq``, clamped to
+    ``max_torque``; ``hip_armature`` is the motor's reflected rotor inertia. ``payload`` [kg]
+    is a point-like mass at the body's centre (a 1 cm sphere without contacts; none when 0).
     """
 
     body_length: float = 0.15
@@ -199,78 +203,17 @@ class WalkerModel:
         return Gait(self.robot, self.control_timestep)
 
 
-def leg_tip(robot: RobotParams, design: Design, leg: str) -> Design:
-    """The tip a leg carries: the design's on redesigned legs, the standard one elsewhere."""
-    return design if leg in robot.redesigned_legs else robot.standard_tip
+def design_robot(robot: RobotParams, design: Design) -> RobotParams:
+    """The robot that walks ``design``: ``robot`` with the design's gait values (frequency
+    [Hz], duty [-], stance sweep [rad], steering gain [-]) wherever they are not ``None``;
+    ``robot`` itself when all are. RobotParams' own checks apply (``ValueError``)."""
+    genes = {name: getattr(design, name) for name in GAIT_FIELDS}
+    changes = {name: value for name, value in genes.items() if value is not None}
+    return dataclasses.replace(robot, **changes) if changes else robot
 
 
-def leg_reach(robot: RobotParams, design: Design, leg: str) -> float:
-    """Hip axis to the far end of the tip (m): spoke grown by the design's joints + tip."""
-    spoke = robot.leg_length + design.joints * robot.joint_spacing
-    return spoke + leg_tip(robot, design, leg).height
-
-
-def _tip_geom(tip: Design, leg: str, offset: float) -> str:
-    """Tip geom spanning ``offset`` to ``offset + tip.height`` (m) down its body's z axis."""
-    h, w = tip.height, tip.width
-    if tip.primitive == "cube":
-        shape = f'type="box" size="{w / 2!r} {w / 2!r} {h / 2!r}"'
-    elif tip.primitive == "cylinder":
-        shape = f'type="cylinder" size="{w / 2!r} {h / 2!r}"'
-    else:
-        shape = f'type="sphere" size="{h / 2!r}"'
-    return (
-        f'<geom name="tip_{leg}" {shape} pos="0 0 {-offset - h / 2!r}" mass="{tip.mass!r}" '
-        'rgba="0.2 0.4 0.8 1"/>'
-    )
-
-
-def _knee(robot: RobotParams, tip: Design, name: str, timestep: float) -> str:
-    """Compliant hinge with end stops at +-90 deg; armature 4 k dt^2 keeps the spring's
-    omega * dt <= 0.5 at any tip; damping ``knee_damping_ratio`` of critical for that
-    armature, at least :data:`KNEE_MIN_DAMPING`."""
-    k = tip.spring_constant
-    armature = 4.0 * k * timestep * timestep
-    damping = max(2.0 * robot.knee_damping_ratio * math.sqrt(k * armature), KNEE_MIN_DAMPING)
-    return (
-        f'<joint name="{name}" type="hinge" axis="0 1 0" stiffness="{k!r}" '
-        f'damping="{damping!r}" armature="{armature!r}" limited="true" '
-        f'range="{-KNEE_STOP!r} {KNEE_STOP!r}"/>'
-    )
-
-
-def _leg_xml(robot: RobotParams, design: Design, leg: str, timestep: float) -> str:
-    """Hip body, n spoke segments joined by n compliant hinges (the last one holds the tip)."""
-    tip = leg_tip(robot, design, leg)
-    n, nseg = tip.joints, max(tip.joints, 1)
-    seg = (robot.leg_length + design.joints * robot.joint_spacing) / nseg
-    r = robot.leg_radius
-    spoke = (
-        f'<geom type="capsule" size="{r!r}" mass="{robot.leg_mass / nseg!r}" '
-        'rgba="0.3 0.3 0.3 1" fromto="0 0 0 0 0 '
-    )
-    xml = (
-        f'<body name="leg_{leg}" pos="{_hip_pos(robot, leg)}"><joint name="hip_{leg}" '
-        f'type="hinge" axis="0 1 0" armature="{robot.hip_armature!r}" '
-        f'damping="{robot.hip_damping!r}"/>'
-    )
-    for i in range(nseg):
-        end = seg - r if i == nseg - 1 else seg  # the spoke's round end stops at the tip
-        xml += spoke + f'{-end!r}"/>'
-        if i < n:
-            xml += f'<body name="seg_{leg}_{i + 1}" pos="0 0 {-seg!r}">'
-            xml += _knee(robot, tip, f"knee_{leg}_{i + 1}", timestep)
-    return xml + _tip_geom(tip, leg, 0.0 if n else seg) + "</body>" * (n + 1)
-
-
-def _hip_pos(robot: RobotParams, leg: str) -> str:
-    x = {"front": robot.hip_x, "middle": 0.0, "rear": -robot.hip_x}[leg.split("_")[0]]
-    y = (robot.body_width / 2 + robot.hip_clearance) * (1.0 if leg.endswith("left") else -1.0)
-    return f"{x!r} {y!r} 0"
-
-
-def _robot_xml(robot: RobotParams, design: Design, timestep: float) -> tuple[str, str]:
-    """(worldbody XML of the robot, actuator XML)."""
+def _robot_xml(robot: RobotParams, design: Design, timestep: float, grow: float) -> tuple[str, str]:
+    """(worldbody XML of the robot, actuator XML); ``grow`` [m]: every leg's growth."""
     half = f"{robot.body_length / 2!r} {robot.body_width / 2!r} {robot.body_height / 2!r}"
     body = (
         f'<body name="{TORSO}" pos="0 0 0.1"><freejoint name="root"/>'
@@ -282,7 +225,7 @@ def _robot_xml(robot: RobotParams, design: Design, timestep: float) -> tuple[str
             f'<geom name="payload" type="sphere" size="{PAYLOAD_RADIUS!r}" '
             f'mass="{robot.payload!r}" contype="0" conaffinity="0" group="3"/>'
         )
-    body += "".join(_leg_xml(robot, design, leg, timestep) for leg in LEGS) + "</body>"
+    body += legs_mjcf.legs_xml(robot, design, LEGS, grow, timestep) + "</body>"
     t = robot.max_torque
     act = "".join(
         f'<position name="hip_{leg}" joint="hip_{leg}" kp="{robot.hip_kp!r}" '
@@ -298,13 +241,17 @@ def model_xml(
     terrain: Terrain,
     path_points: FloatArray | None,
     timestep: float,
+    grow: float | None = None,
 ) -> str:
-    """The full MJCF text (the heightfield is left empty: see :func:`build_model`)."""
+    """The full MJCF text (the heightfield is left empty: see :func:`build_model`); ``grow``
+    [m] is :func:`roachevo.design.legs.growth` of the design, computed when ``None``."""
     asset, floor = arenas.arena_xml(terrain, path_points, robot.friction)
-    body, act = _robot_xml(robot, design, timestep)
+    grow = legs.growth(design, legs_mjcf.leg_build(robot)) if grow is None else grow
+    body, act = _robot_xml(robot, design, timestep, grow)
     return (
         '<mujoco model="roachevo"><compiler angle="radian"/>'
-        f'<option timestep="{timestep!r}" integrator="implicitfast" cone="elliptic" '
+        f'<option timestep="{timestep!r}"{arenas.gravity_attribute(terrain)} '
+        'integrator="implicitfast" cone="elliptic" '
         'solver="Newton" iterations="30" ls_iterations="10" tolerance="1e-8"/>'
         '<size memory="1M"/>'
         f'<default><geom {ROBOT_CONTACT} condim="3" friction="{robot.friction!r} 0.005 0.0001" '
@@ -323,11 +270,19 @@ def build_model(
     timestep: float = 0.001,
     substeps: int = 3,
 ) -> WalkerModel:
-    """Compile the walker in its arena; the heightfield is filled in after compiling."""
+    """Compile the walker in its arena; the heightfield is filled in after compiling.
+
+    The model's ``robot`` is :func:`design_robot` (the design's gait values substituted), so
+    :meth:`WalkerModel.gait` walks the design's gait.
+    """
     if timestep <= 0.0 or substeps < 1:
         raise ValueError("timestep must be > 0 and substeps >= 1")
+    robot = design_robot(robot, design)
     ground = arenas.make_terrain(terrain)
-    model = mujoco.MjModel.from_xml_string(model_xml(robot, design, ground, path_points, timestep))
+    build = legs_mjcf.leg_build(robot)
+    grow = legs.growth(design, build)
+    xml = model_xml(robot, design, ground, path_points, timestep, grow)
+    model = mujoco.MjModel.from_xml_string(xml)
     arenas.fill_hfield(model, ground)
 
     def ids(kind: mujoco.mjtObj, fmt: str) -> tuple[int, ...]:
@@ -349,7 +304,9 @@ def build_model(
         tip_geom_ids=ids(mujoco.mjtObj.mjOBJ_GEOM, "tip_{}"),
         robot_geom_ids=tuple(robot_geoms),
         total_mass=float(model.body_subtreemass[torso]),
-        reach=tuple(leg_reach(robot, design, leg) for leg in LEGS),
+        reach=tuple(
+            legs.reach(legs_mjcf.leg_design(robot, design, leg), build, grow) for leg in LEGS
+        ),
     )
 
 

@@ -103,6 +103,9 @@ _LIMITS: dict[str, tuple[float, bool, float, str]] = {
     "payload": (0.0, False, 10.0, "kg"),
     "torque_scale": (0.0, True, 10.0, "-"),
     "line_noise": (0.0, False, 0.5, "m"),
+    "correlation_length": (0.005, False, 0.5, "m"),
+    "step_height": (0.0, True, 0.1, "m"),
+    "slope": (-30.0, False, 30.0, "deg"),
 }
 
 
@@ -125,16 +128,42 @@ class _Section(SpecModel):
 
 
 class TerrainConditions(_Section):
-    """The ground: a hill map per episode (hills only), its shape, and the friction."""
+    """The ground: a map per episode (hills, rough), its shape, steps, slope and friction.
+
+    An entry that does not apply to ``terrain.kind`` is refused (``TERRAIN_CONDITION_KINDS``).
+    """
 
     seed: VaryingSeed | None = Field(
-        None, description="Seed of the hill map (hills only): each episode meets other hills."
+        None,
+        description="Seed of the map (hills, rough only): each episode meets other ground.",
     )
-    amplitude: Varying | None = Field(None, description="Peak hill height (hills only) [m].")
+    amplitude: Varying | None = Field(
+        None, description="Peak height of the hills or bumps (hills, rough only) [m]."
+    )
     wavelength: Varying | None = Field(
         None, description="Distance between hill crests (hills only) [m]."
     )
     friction: Varying | None = Field(None, description="Ground sliding friction [-].")
+    correlation_length: Varying | None = Field(
+        None, description="Bump size: correlation length of the rough map (rough only) [m]."
+    )
+    step_height: Varying | None = Field(
+        None, description="Height of the bars, or rise of the stairs (steps only) [m]."
+    )
+    slope: Varying | None = Field(
+        None, description="Incline, positive = uphill along +x (slope only) [deg]."
+    )
+
+
+# terrain condition -> the terrain kinds it applies to (others refuse it)
+TERRAIN_CONDITION_KINDS: dict[str, tuple[str, ...]] = {
+    "seed": ("hills", "rough"),
+    "amplitude": ("hills", "rough"),
+    "wavelength": ("hills",),
+    "correlation_length": ("rough",),
+    "step_height": ("steps",),
+    "slope": ("slope",),
+}
 
 
 class StartConditions(_Section):

@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 from pydantic import Field, ValidationInfo, model_validator
 
 from roachevo.spec.base import Seed, SpecModel
-from roachevo.spec.conditions import Conditions, MetricsSpec
+from roachevo.spec.conditions import TERRAIN_CONDITION_KINDS, Conditions, MetricsSpec
 from roachevo.spec.conditions import bounds as condition_bounds
 from roachevo.spec.geometry import body_volume, spoke_volume, tip_volume
 from roachevo.spec.robot import RobotSpec, TipSpec
@@ -28,13 +28,14 @@ from roachevo.spec.search import (
     WeightedObjective,
 )
 from roachevo.spec.world import (
+    MAX_ROUGH_AMPLITUDE,
     Controller,
     EpisodeSpec,
     FlatTerrain,
-    HillsTerrain,
     LineSensor,
     Path,
     PurePursuit,
+    RoughTerrain,
     StraightPath,
     Terrain,
 )
@@ -167,13 +168,7 @@ def spec_warnings(spec: Spec) -> list[str]:
 
 def _condition_problems(spec: Spec) -> list[Problem]:
     """Conditions that the scenario cannot apply, or a payload beyond the mass budget."""
-    out: list[Problem] = []
-    terrain = spec.conditions.terrain
-    if not isinstance(spec.terrain, HillsTerrain):
-        for name in ("seed", "amplitude", "wavelength"):
-            if getattr(terrain, name) is not None:
-                loc: Loc = ("conditions", "terrain", name)
-                out.append((loc, f"varies the hills, but terrain.kind is {spec.terrain.kind!r}"))
+    out = _terrain_condition_problems(spec)
     if spec.conditions.sensing.line_noise is not None and not isinstance(
         spec.controller, LineSensor
     ):
@@ -196,11 +191,65 @@ def _condition_problems(spec: Spec) -> list[Problem]:
     return out
 
 
+def _terrain_condition_problems(spec: Spec) -> list[Problem]:
+    """Terrain conditions that do not apply to ``terrain.kind``, or that the rough map
+    cannot take (bumps above its amplitude limit, or too small for its grid)."""
+    out: list[Problem] = []
+    terrain, kind = spec.conditions.terrain, spec.terrain.kind
+    for name, kinds in TERRAIN_CONDITION_KINDS.items():
+        if getattr(terrain, name) is not None and kind not in kinds:
+            where = " or ".join(repr(k) for k in kinds)
+            message = f"applies to terrain.kind {where} only, but terrain.kind is {kind!r}"
+            out.append((("conditions", "terrain", name), message))
+    if isinstance(spec.terrain, RoughTerrain):
+        if terrain.amplitude is not None:
+            highest = condition_bounds(terrain.amplitude)[1]
+            if highest > MAX_ROUGH_AMPLITUDE:
+                message = f"up to {highest:g} m exceeds rough's limit {MAX_ROUGH_AMPLITUDE:g} m"
+                out.append((("conditions", "terrain", "amplitude"), message))
+        if terrain.correlation_length is not None:
+            lowest = condition_bounds(terrain.correlation_length)[0]
+            if spec.terrain.resolution > lowest / 2:
+                message = (
+                    f"down to {lowest:g} m is too fine for terrain.resolution "
+                    f"{spec.terrain.resolution:g} m: needs >= 2 x resolution"
+                )
+                out.append((("conditions", "terrain", "correlation_length"), message))
+    return out
+
+
+def _declared_initial_problems(spec: Spec, tip: TipSpec) -> list[Problem]:
+    """Explicit initial tip values in a declared space: inside the front genes' ranges."""
+    loc: Loc = ("design_space", "initial")
+    front = spec.design_space.groups.front if spec.design_space.groups else None
+    if front is None:
+        return [(loc, "explicit tip values need front genes (design_space.groups.front)")]
+    out: list[Problem] = []
+    if front.primitive is not None and tip.primitive not in front.primitive:
+        allowed = ", ".join(front.primitive)
+        out.append((loc + ("primitive",), f"{tip.primitive!r} is not among primitive ({allowed})"))
+    values = [("height", "tip_height", tip.height), ("mass", "tip_mass", tip.mass)]
+    values.append(("spring_constant", "spring_constant", tip.spring_constant))
+    if tip.primitive != "sphere":
+        values.append(("width", "tip_width", tip.tip_width))
+    for field, gene, value in values:
+        bounds = getattr(front, gene)
+        if bounds is not None and not bounds.min <= value <= bounds.max:
+            text = f"{value:g} is outside {gene} [{bounds.min:g}, {bounds.max:g}]"
+            out.append((loc + (field,), text))
+    joints = front.joints
+    if joints is not None and not joints.min <= tip.joints <= joints.max:
+        out.append((loc + ("joints",), f"{tip.joints} is outside [{joints.min}, {joints.max}]"))
+    return out
+
+
 def _initial_design_problems(spec: Spec) -> list[Problem]:
     space = spec.design_space
     tip = space.initial
     if not isinstance(tip, TipSpec):
         return []
+    if space.declared:
+        return _declared_initial_problems(spec, tip)
     loc: Loc = ("design_space", "initial")
     out: list[Problem] = []
     if tip.primitive not in space.primitives:
@@ -274,8 +323,11 @@ def _ratio_problems(spec: Spec, loc: Loc, vol: float, mass: float, what: str) ->
 
 
 def _satisfiability_problems(spec: Spec) -> list[Problem]:
-    """A design space whose smallest, lightest design already breaks a constraint."""
+    """A design space whose smallest, lightest design already breaks a constraint (the
+    report's tip space; a declared space is checked when a run draws its first design)."""
     space = spec.design_space
+    if space.declared:
+        return []
     h, w = space.tip_height.min, space.tip_width.min
     smallest = min(tip_volume(p, h, h if p == "sphere" else w) for p in space.primitives)
     vol = leg_volume_ratio(spec, smallest, space.joints.min)

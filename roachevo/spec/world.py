@@ -5,11 +5,15 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from roachevo.spec.base import NonNegative, Seed, SpecModel
 
 Friction = Annotated[float, Field(gt=0, le=5)]
+MAX_ROUGH_AMPLITUDE = 0.05  # m
+MIN_CORRELATION_LENGTH, MAX_CORRELATION_LENGTH = 0.005, 0.5  # m
+MAX_STEP_HEIGHT = 0.1  # m
+MAX_SLOPE = 30.0  # deg
 
 
 class FlatTerrain(SpecModel):
@@ -36,7 +40,98 @@ class HillsTerrain(SpecModel):
     friction: Friction = Field(0.8, description="Sliding friction coefficient [-].")
 
 
-Terrain = Annotated[FlatTerrain | HillsTerrain, Field(discriminator="kind")]
+class RoughTerrain(SpecModel):
+    """A rough heightfield at leg scale: a Gaussian random field with a Gaussian
+    autocorrelation ``exp(-r^2 / correlation_length^2)``, generated from its own seed."""
+
+    kind: Literal["rough"] = Field("rough", description="Terrain kind.")
+    amplitude: Annotated[float, Field(gt=0, le=MAX_ROUGH_AMPLITUDE)] = Field(
+        0.006, description="Peak |height| of the bumps above the mean level [m]."
+    )
+    correlation_length: Annotated[
+        float, Field(ge=MIN_CORRELATION_LENGTH, le=MAX_CORRELATION_LENGTH)
+    ] = Field(
+        0.03,
+        description="Distance at which the heights' correlation falls to 1/e: bump size [m].",
+    )
+    resolution: Annotated[float, Field(ge=0.001, le=0.05)] = Field(
+        0.01, description="Grid spacing of the heightfield; <= correlation_length / 2 [m]."
+    )
+    size: Annotated[float, Field(gt=0.2, le=20)] = Field(
+        3.0, description="Side length of the square heightfield, centred on the start [m]."
+    )
+    seed: Seed = Field(0, description="Seed of the map, independent of the run seed.")
+    friction: Friction = Field(0.8, description="Sliding friction coefficient [-].")
+
+    @model_validator(mode="after")
+    def _resolved(self) -> RoughTerrain:
+        if self.resolution > self.correlation_length / 2:
+            raise ValueError(
+                f"resolution {self.resolution:g} m is too coarse for correlation_length "
+                f"{self.correlation_length:g} m: needs <= correlation_length / 2"
+            )
+        if self.size / self.resolution > 2000:
+            raise ValueError(
+                f"size / resolution = {self.size / self.resolution:g} grid cells per side; "
+                "at most 2000"
+            )
+        return self
+
+
+class StepsTerrain(SpecModel):
+    """Bars (up and down) or stairs (up at every step) across the path's +x direction, built
+    as box geoms with sharp edges on a flat floor."""
+
+    kind: Literal["steps"] = Field("steps", description="Terrain kind.")
+    height: Annotated[float, Field(gt=0, le=MAX_STEP_HEIGHT)] = Field(
+        0.01, description="Height of a bar, or rise of each stair [m]."
+    )
+    spacing: Annotated[float, Field(gt=0.005, le=5)] = Field(
+        0.15, description="Distance between the starts of neighbouring bars or stairs along +x [m]."
+    )
+    depth: Annotated[float, Field(gt=0.001, le=5)] = Field(
+        0.05, description="Length of each bar along x (bars only) [m]."
+    )
+    start: Annotated[float, Field(ge=0.1, le=10)] = Field(
+        0.15, description="x where the first bar or stair begins, beyond the start area [m]."
+    )
+    profile: Literal["bars", "stairs"] = Field(
+        "bars", description="'bars' go up and down; 'stairs' climb by height at each step."
+    )
+    size: Annotated[float, Field(gt=0.2, le=50)] = Field(
+        4.0, description="Side length of the square arena the steps span, centred on the start [m]."
+    )
+    friction: Friction = Field(0.8, description="Sliding friction coefficient [-].")
+
+    @model_validator(mode="after")
+    def _fits(self) -> StepsTerrain:
+        if self.profile == "bars" and self.depth >= self.spacing:
+            raise ValueError(
+                f"depth {self.depth:g} m must be < spacing {self.spacing:g} m, or the bars merge"
+            )
+        if self.start >= self.size / 2:
+            raise ValueError(
+                f"start {self.start:g} m lies beyond the arena's edge (size / 2 = "
+                f"{self.size / 2:g} m)"
+            )
+        return self
+
+
+class SlopeTerrain(SpecModel):
+    """An incline: the floor rises at ``angle`` degrees along +x (gravity tilted over a plane,
+    so metrics are measured in the incline's frame)."""
+
+    kind: Literal["slope"] = Field("slope", description="Terrain kind.")
+    angle: Annotated[float, Field(ge=-MAX_SLOPE, le=MAX_SLOPE)] = Field(
+        10.0, description="Incline, positive = uphill along +x, negative = downhill [deg]."
+    )
+    friction: Friction = Field(0.8, description="Sliding friction coefficient [-].")
+
+
+Terrain = Annotated[
+    FlatTerrain | HillsTerrain | RoughTerrain | StepsTerrain | SlopeTerrain,
+    Field(discriminator="kind"),
+]
 
 
 class StraightPath(SpecModel):
