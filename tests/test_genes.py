@@ -12,12 +12,13 @@ from typer.testing import CliRunner
 
 from roachevo.cli.app import app
 from roachevo.design.constraints import check, repair
-from roachevo.design.gene_table import REPORT_GENES, display_genes, gene_value
-from roachevo.design.genes import genes_of
+from roachevo.design.gene_table import REPORT_GENES, display_genes, gene_defaults, gene_value
+from roachevo.design.genes import design_key, genes_of
 from roachevo.design.genome import DesignSpace, Genome
 from roachevo.design.io import design_yaml, load_design_file
 from roachevo.design.legs import LegBuild, structure_mass, structure_volume
 from roachevo.design.record import Design, LegDesign
+from roachevo.evolve.validation import distinct_best
 from roachevo.spec.errors import SpecError
 from roachevo.spec.geometry import c_leg_volume, spoke_volume, tip_volume
 from roachevo.spec.loader import load_text, spec_hash
@@ -161,6 +162,31 @@ def test_a_gene_without_effect_is_dash_and_ignored_when_comparing() -> None:
     assert gene_value("front.arc_radius", c_leg.to_dict()) == 0.025
     assert gene_value("front.arc_radius", rigid.to_dict()) is None
     assert gene_value("rear.spoke_length", rigid.to_dict()) is None  # standard rear legs
+
+
+def test_genes_a_design_leaves_to_the_robot_show_the_robots_value() -> None:
+    spec = _spec(CODESIGN.replace("name: genes", "name: genes\nrobot: {gait_frequency: 4.0}"))
+    defaults = gene_defaults(spec)
+    standard = Design().to_dict()
+    assert gene_value("front.spoke_length", standard, defaults) == 0.035  # robot.leg.length
+    assert gene_value("gait.frequency", standard, defaults) == 4.0  # robot.gait_frequency
+    assert gene_value("gait.duty_factor", standard, defaults) == 0.55  # the walker's default
+    assert gene_value("rear.spoke_length", standard, defaults) == 0.035  # standard rear legs
+    assert gene_value("rear.spring_constant", standard, defaults) is None  # rigid: no effect
+    assert gene_value("front.spoke_length", standard) is None  # without the robot: unknown
+
+
+def test_designs_differing_only_in_genes_without_effect_are_validated_once() -> None:
+    rigid = Design("cylinder", 0.01, 0.008, 0.005, 0.1, 0).to_dict()
+    other_spring = Design("cylinder", 0.01, 0.008, 0.005, 0.9, 0).to_dict()
+    jointed = Design("cylinder", 0.01, 0.008, 0.005, 0.9, 1).to_dict()
+    ball = Design("sphere", 0.01, 0.01, 0.005, 0.1, 0).to_dict()
+    assert design_key(rigid) == design_key(other_spring) != design_key(jointed)
+    rows = [(rigid, 0.5, 0), (other_spring, 0.4, 1), (jointed, 0.6, 1), (ball, 0.7, 2)]
+    picked = distinct_best(rows, 3)
+    assert [c.search_objective for c in picked] == [0.4, 0.6, 0.7]
+    rear = Design(rear=LegDesign(spring_constant=0.3)).to_dict()
+    assert design_key(rear) == design_key(Design(rear=LegDesign()).to_dict())
 
 
 def test_bad_gene_declarations_are_refused_one_line_each() -> None:

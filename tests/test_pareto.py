@@ -303,6 +303,26 @@ def test_a_cmaes_run_from_before_restart_resumes_as_it_would_have(tmp_path: Path
         assert db.schema_version == 4 and db.fronts() == []
 
 
+def test_a_study_measures_the_reference_point_once_for_all_seeds(monkeypatch) -> None:
+    from roachevo.runs import reference
+
+    calls = []
+    real = reference.evaluate
+    monkeypatch.setattr(reference, "evaluate", lambda *a: calls.append(1) or real(*a))
+    small = ["evaluation.episodes=1", "episode.steps=200"]
+    studies = [load_spec(PARETO, overrides=[f"seed={s}", *small]) for s in range(3)]
+    resolved = reference.resolve_references(studies)
+    assert len(calls) == 1
+    points = [r.spec.objective.reference for r in resolved]
+    assert (
+        points[0]
+        == points[1]
+        == points[2]
+        == reference.resolve_reference(studies[2]).spec.objective.reference
+    )
+    assert [r.spec.seed for r in resolved] == [0, 1, 2]
+
+
 def test_evaluate_resolves_a_pareto_specs_reference_like_a_run() -> None:
     result = cli(
         "evaluate",

@@ -221,7 +221,8 @@ def _print_summary(summary: dict[str, Any]) -> None:
         }
     designs = {label: (r or {}).get("design") for label, r in rows.items()}
     genes = summary.get("genes") or REPORT_GENES
-    err.print(design_table(designs, "Designs (cf. report Table 5.1)", genes))
+    defaults = summary.get("gene_defaults")
+    err.print(design_table(designs, "Designs (cf. report Table 5.1)", genes, defaults))
     position = summary.get("metrics_position", "com")
     title = (
         f"Metrics (search objective; metrics_version {summary.get('metrics_version')}, "

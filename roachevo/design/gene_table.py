@@ -11,12 +11,14 @@ spring constant, a sphere's width); tables print ``None`` as "-".
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from roachevo.design.genes import Gene, genes_of
-from roachevo.design.record import Design
-from roachevo.spec.gene_catalog import GAIT_GENE, LEG_GENE, GeneInfo
+from roachevo.design.genome import design_from_tip
+from roachevo.design.record import Design, LegDesign
+from roachevo.spec.gene_catalog import GAIT_GENE, GAIT_GENES, LEG_GENE, LEG_GENES, GeneInfo
+from roachevo.spec.model import Spec
 from roachevo.spec.search import DesignSpace as DesignSpaceSpec
 
 REPORT_GENES = (
@@ -88,9 +90,34 @@ def union_genes(lists: Iterable[Iterable[str]]) -> tuple[str, ...]:
     return tuple(out) or REPORT_GENES
 
 
-def gene_value(name: str, design: Mapping[str, Any] | None) -> Any:
-    """The value of gene ``name`` in a stored design dict, ``None`` where it has none or the
-    gene has no effect in it."""
+def gene_defaults(spec: Spec) -> dict[str, Any]:
+    """The robot's value of every gene where a design leaves it unset: the standard leg (its
+    tip, the robot's spoke length, a straight spoke) for each group, the robot's gait."""
+    tip = design_from_tip(spec.robot.standard_tip)
+    leg = replace(tip.leg(), spoke_length=spec.robot.leg.length)
+    out: dict[str, Any] = {
+        f"{group}.{info.name}": getattr(leg, info.field)
+        for group in ("front", "middle", "rear")
+        for info in LEG_GENES
+    }
+    for info in GAIT_GENES:
+        out[f"gait.{info.name}"] = (
+            spec.robot.gait_frequency if info.name == "frequency" else info.default
+        )
+    return out
+
+
+def _standard_leg(group: str, defaults: Mapping[str, Any]) -> LegDesign:
+    return LegDesign(**{i.field: defaults[f"{group}.{i.name}"] for i in LEG_GENES})
+
+
+def gene_value(
+    name: str, design: Mapping[str, Any] | None, defaults: Mapping[str, Any] | None = None
+) -> Any:
+    """The value of gene ``name`` in a stored design dict: ``None`` where there is no design
+    or the gene has no effect in it; where the design leaves the gene to the robot (standard
+    legs, the robot's gait), the robot's value from ``defaults`` (:func:`gene_defaults`;
+    ``None`` without them)."""
     if not design:
         return None
     try:
@@ -99,11 +126,20 @@ def gene_value(name: str, design: Mapping[str, Any] | None) -> Any:
         return None
     row = gene_row(name)
     gene = Gene(row.group, row.info)
+    if row.group in ("middle", "rear") and record.group(row.group) is None:
+        if defaults is None:
+            return None
+        record = replace(record, **{row.group: _standard_leg(row.group, defaults)})
     if not gene.active(record):
         return None
-    return gene.read(record)
+    value = gene.read(record)
+    return defaults.get(name) if value is None and defaults is not None else value
 
 
-def gene_values(names: Iterable[str], design: Mapping[str, Any] | None) -> dict[str, Any]:
-    """``{name: gene_value(name, design)}`` for every name."""
-    return {name: gene_value(name, design) for name in names}
+def gene_values(
+    names: Iterable[str],
+    design: Mapping[str, Any] | None,
+    defaults: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """``{name: gene_value(name, design, defaults)}`` for every name."""
+    return {name: gene_value(name, design, defaults) for name in names}

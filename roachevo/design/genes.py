@@ -18,6 +18,7 @@ value as "-", and :meth:`DesignSpace.same` ignores it.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -173,3 +174,25 @@ def gene_by_name(genes: tuple[Gene, ...], name: str) -> Gene:
 
 
 __all__ = ["GAIT_GENE", "GENE_GROUPS", "Gene", "gene_by_name", "genes_of", "redesigned_groups"]
+
+
+def _canonical_leg(values: dict[str, Any]) -> dict[str, Any]:
+    leg = LegDesign.from_dict(values)
+    out = dict(values)
+    for info in LEG_GENES:
+        rule = _ACTIVE.get(info.name)
+        if rule is not None and not rule(leg):
+            out.pop(info.field, None)
+    return out
+
+
+def design_key(design: dict[str, Any]) -> str:
+    """A stored design dict as a canonical string that leaves out every field without effect
+    (:meth:`Gene.active`), so two designs that build the same robot get the same key."""
+    fields = LegDesign.__dataclass_fields__
+    out = {k: v for k, v in design.items() if k not in fields}
+    out.update(_canonical_leg({k: v for k, v in design.items() if k in fields}))
+    for group in ("middle", "rear"):
+        if isinstance(design.get(group), dict):
+            out[group] = _canonical_leg(design[group])
+    return json.dumps(out, sort_keys=True)

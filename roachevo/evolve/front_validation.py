@@ -20,13 +20,13 @@ the objective's metrics only:
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from roachevo.design.genes import design_key
 from roachevo.design.record import Design
 from roachevo.evolve.front import normalised_hypervolume
 from roachevo.evolve.validation import Candidate, paired_difference, t_interval
@@ -40,7 +40,7 @@ def front_candidates(members: Sequence[dict[str, Any]], metric: str, k: int) -> 
     seen: set[str] = set()
     distinct = []
     for m in sorted(members, key=lambda m: float(m["metrics"][metric])):
-        key = json.dumps(m["design"], sort_keys=True)
+        key = design_key(m["design"])
         if key not in seen:
             seen.add(key)
             distinct.append(m)

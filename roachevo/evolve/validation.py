@@ -20,7 +20,6 @@ When no condition varies every episode is the same, so one episode is run and no
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -29,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from roachevo.backends.base import Backend
+from roachevo.design.genes import design_key
 from roachevo.design.genome import design_from_tip
 from roachevo.design.record import Design
 from roachevo.seeding import VALIDATION, derive_seed
@@ -52,7 +52,8 @@ class Candidate:
 
 def distinct_best(rows: Sequence[tuple[dict[str, Any], float, int]], k: int) -> list[Candidate]:
     """The ``k`` lowest-objective distinct designs of ``(design, objective, generation)`` rows
-    (finite objectives only; on equal objectives the earlier row first)."""
+    (finite objectives only; on equal objectives the earlier row first). Designs that differ
+    only in genes without effect (a rigid tip's spring constant) are the same design."""
     order = sorted(
         (i for i, r in enumerate(rows) if math.isfinite(r[1])), key=lambda i: (rows[i][1], i)
     )
@@ -60,7 +61,7 @@ def distinct_best(rows: Sequence[tuple[dict[str, Any], float, int]], k: int) -> 
     out: list[Candidate] = []
     for i in order:
         design, value, generation = rows[i]
-        key = json.dumps(design, sort_keys=True)
+        key = design_key(design)
         if key in seen:
             continue
         seen.add(key)

@@ -79,7 +79,8 @@ def front_design_table(summary: dict[str, Any]) -> Table:
         header = row.label + (f" [{row.unit}]" if row.unit else "")
         table.add_column(escape(header), justify="right" if not row.info.categorical else "left")
     for k, _, entry in _rows(summary):
-        table.add_row(k, *[fmt(gene_value(name, entry["design"])) for name in genes])
+        defaults = summary.get("gene_defaults")
+        table.add_row(k, *[fmt(gene_value(n, entry["design"], defaults)) for n in genes])
     return table
 
 

@@ -44,7 +44,11 @@ def _replay(scenario: Scenario, row: EvaluationRow) -> Recording | None:
     return result.recording
 
 
-def _markdown_table(columns: dict[str, dict[str, Any] | None], rows: Sequence[tuple]) -> str:
+def _markdown_table(
+    columns: dict[str, dict[str, Any] | None],
+    rows: Sequence[tuple],
+    defaults: dict[str, Any] | None = None,
+) -> str:
     head = "| | unit | " + " | ".join(columns) + " |"
     lines = [head, "|" + "---|" * (len(columns) + 2)]
     for key, name, unit in rows:
@@ -55,7 +59,7 @@ def _markdown_table(columns: dict[str, dict[str, Any] | None], rows: Sequence[tu
             elif key == "objective":
                 cells.append(fmt(col.get("objective")))
             elif key.startswith("gene:"):
-                cells.append(fmt(gene_value(key[5:], col.get("design"))))
+                cells.append(fmt(gene_value(key[5:], col.get("design"), defaults)))
             elif "metrics" in col and key in col["metrics"]:
                 cells.append(fmt(col["metrics"][key]))
             else:
@@ -256,7 +260,11 @@ def _markdown(
         "",
         "## Designs",
         "",
-        _markdown_table(columns, _design_rows(summary.get("genes") or REPORT_GENES)),
+        _markdown_table(
+            columns,
+            _design_rows(summary.get("genes") or REPORT_GENES),
+            summary.get("gene_defaults"),
+        ),
         "",
         "## Metrics",
         "",

@@ -17,7 +17,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from roachevo.design.gene_table import display_genes
+from roachevo.design.gene_table import display_genes, gene_defaults
 from roachevo.design.record import Design
 from roachevo.report.front_records import front_summary, is_front_pick, pick_member
 from roachevo.store import Database, EvaluationRow, RunDir, StoreError
@@ -84,7 +84,8 @@ def run_summary(run: RunDir) -> dict[str, Any]:
             "spec_hash": manifest.get("spec_hash"),
             **result_versions(manifest),
             "metrics_position": metrics_position(run, manifest),
-            "genes": list(run_genes(run)),
+            "genes": list(genes := run_genes(run)),
+            "gene_defaults": _defaults(run, genes),
             "best": validated_best(validation) or search_best,
             "search_best": search_best,
             "initial": _result(initial[0] if initial else None),
@@ -98,6 +99,12 @@ def run_summary(run: RunDir) -> dict[str, Any]:
 def run_genes(run: RunDir) -> tuple[str, ...]:
     """The run's gene names in table order (:func:`roachevo.design.gene_table.display_genes`)."""
     return display_genes(run.loaded_spec().spec.design_space)
+
+
+def _defaults(run: RunDir, genes: tuple[str, ...]) -> dict[str, Any]:
+    """The robot's value of each of the run's genes, where a design leaves it unset."""
+    defaults = gene_defaults(run.loaded_spec().spec)
+    return {name: defaults[name] for name in genes}
 
 
 def metrics_position(run: RunDir, manifest: dict[str, Any]) -> str:

@@ -33,9 +33,11 @@ def design_table(
     designs: Mapping[str, Mapping[str, Any] | None],
     title: str,
     genes: Sequence[str] = REPORT_GENES,
+    defaults: Mapping[str, Any] | None = None,
 ) -> Table:
     """Designs as columns, genes as rows with units (like the report's Table 5.1); "-" where
-    a gene has no effect in a design."""
+    a gene has no effect in a design; the robot's value (``defaults``) where a design leaves
+    a gene to the robot."""
     table = Table(title=title, header_style="bold")
     table.add_column("parameter")
     table.add_column("unit")
@@ -43,7 +45,7 @@ def design_table(
         table.add_column(label, justify="right")
     for name in genes:
         row = gene_row(name)
-        cells = [fmt(gene_value(name, d)) for d in designs.values()]
+        cells = [fmt(gene_value(name, d, defaults)) for d in designs.values()]
         table.add_row(row.label, row.unit, *cells)
     return table
 

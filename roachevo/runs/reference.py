@@ -35,7 +35,9 @@ def reference_seeds(spec: Spec) -> list[int]:
 
 def with_reference(loaded: LoadedSpec, point: Mapping[Any, float]) -> LoadedSpec:
     """``loaded`` with ``objective.reference`` set to ``point``."""
-    return with_reference(loaded, point)
+    data = loaded.resolved
+    data["objective"]["reference"] = dict(point)
+    return LoadedSpec(Spec.model_validate(data), loaded.source)
 
 
 def resolve_references(studies: list[LoadedSpec]) -> list[LoadedSpec]:
