@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,21 @@ from roachevo.store import RunDir
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.yaml"))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Pick the headless GL backend before any test imports MuJoCo or dm_control.
+
+    dm_control binds PyOpenGL to a platform when first imported (GLX without a display), and
+    a process cannot switch afterwards; the render tests run in this process, so the backend
+    ``roachevo render`` would pick (egl, else osmesa) is chosen first, as a user's fresh
+    ``roachevo render`` process does. Without any working backend nothing is pinned and the
+    render tests report it.
+    """
+    from roachevo.report.render import HeadlessGLError, ensure_gl
+
+    with contextlib.suppress(HeadlessGLError):
+        ensure_gl()
 
 
 @pytest.fixture

@@ -301,3 +301,58 @@ def test_a_run_made_before_genes_were_declared_resumes_as_it_would_have(tmp_path
         return [[v for v in r if not (isinstance(v, str) and len(v) == 32)] for r in rows]
 
     assert strip(got) == strip(expected)
+
+
+CODESIGN_TINY = [
+    *("--set", "evolution.generations=2", "--set", "optimiser.population=4"),
+    *("--set", "optimiser.iterations=1", "--set", "episode.steps=150"),
+    *("--set", "evaluation.backend=serial", "--set", "evaluation.episodes=1"),
+    *("--set", "validation.episodes=2", "--set", "validation.top_k=2"),
+]
+
+
+@pytest.mark.slow
+def test_the_codesign_example_end_to_end_from_the_cli(tmp_path: Path) -> None:
+    """run -> show -> compare -> report -> export, with declared genes; the exported robot
+    steps in plain MuJoCo."""
+    import mujoco
+
+    runner = CliRunner()
+    example = str(ROOT / "examples" / "codesign-rough.yaml")
+    runs = tmp_path / "runs"
+    for seed in (0, 1):
+        result = runner.invoke(
+            app, ["run", example, "--runs-dir", str(runs), "--set", f"seed={seed}",
+                  "--set", f"name=cd-s{seed}", *CODESIGN_TINY],
+        )  # fmt: skip
+        assert result.exit_code == 0, result.output
+    assert "shape" in result.stderr and "frequency" in result.stderr  # table rows (wrapped)
+    show = json.loads(runner.invoke(app, ["show", str(runs / "cd-s0"), "--json"]).stdout)
+    declared = [g.name for g in DesignSpace.of(load_text(
+        (ROOT / "examples" / "codesign-rough.yaml").read_text(), "x").spec).genes]  # fmt: skip
+    assert sorted(show["genes"]) == sorted(declared)
+    assert show["gene_defaults"]["gait.frequency"] == 3.0
+    compare = runner.invoke(
+        app, ["compare", str(runs / "cd-s*"), str(runs / "cd-s0"), "--out", str(tmp_path / "c"),
+              "--json"],
+    )  # fmt: skip
+    assert compare.exit_code == 0, compare.output
+    params = json.loads(compare.stdout)["groups"][0]["parameters"]
+    assert params["genes"] == show["genes"]
+    assert sum(params["front.leg_shape"]["counts"].values()) == 2  # one best design per seed
+    assert params["gait.frequency"]["unit"] == "Hz"
+    assert 2.0 <= params["gait.frequency"]["min"] <= params["gait.frequency"]["max"] <= 5.0
+    report = runner.invoke(app, ["report", str(runs / "cd-s0"), "--out", str(tmp_path / "r")])
+    assert report.exit_code == 0, report.output
+    assert (tmp_path / "r" / "genes.png").is_file()
+    assert "Gait frequency" in (tmp_path / "r" / "report.md").read_text()
+    export = runner.invoke(app, ["export", str(runs / "cd-s0"), "--out", str(tmp_path / "x")])
+    assert export.exit_code == 0, export.output
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "x" / "robot.xml"))
+    data = mujoco.MjData(model)
+    start = data.qpos[:3].copy()
+    for _ in range(300):
+        mujoco.mj_step(model, data)
+    assert np.all(np.isfinite(data.qpos)) and not np.allclose(data.qpos[:3], start)
+    exported = load_design_file(tmp_path / "x" / "design.yaml")
+    assert exported.gait_frequency is not None and 2.0 <= exported.gait_frequency <= 5.0
