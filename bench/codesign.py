@@ -6,14 +6,18 @@ optimiser, budget and seeds; only the genes differ:
 * ``tips``: the example's front-tip genes alone (primitive, height, width, mass, spring
   constant, joints, with the example's bounds): the straight standard spoke and the robot's
   gait, as in the report;
+* ``tips+gait``: the same tips plus the gait's frequency and duty factor, on the standard
+  spoke (what the gait alone adds);
 * ``codesign``: all the example's genes: the same tips, plus spoke or C-leg with its spoke
   length / arc radius and angle, plus gait frequency and duty factor.
 
 Each arm's run ends with roachevo's own validation; the study then re-scores every run's
 validated best and the standard leg on the *same* ``--heldout`` episodes (seeds from a stream no
 run draws from, ``derive_seed(HELDOUT_ROOT, VALIDATION, e)``), so every difference is paired by
-episode. It reports per seed and pooled the paired difference codesign - tips of the held-out
-objective with its 95 % t-interval ("within noise" when the interval holds 0).
+episode. It reports per seed and pooled the paired differences codesign - tips,
+tips+gait - tips and codesign - tips+gait of the held-out objective with their 95 %
+t-intervals ("within noise" when the interval holds 0), and each design's mean distance [m]
+and Eq. 3.2 / Eq. 3.3 on the held-out episodes.
 
 Sensitivity: around the best co-designed design (lowest held-out mean), each continuous gene is
 set to 5 evenly spaced points of its normalised range (others fixed) and each categorical gene
@@ -70,7 +74,7 @@ TIPS_ONLY = [
         "groups.front.arc_angle",
     )
 ]
-ARMS = {"tips": TIPS_ONLY, "codesign": []}
+ARMS = {"tips": TIPS_ONLY, "tips+gait": TIPS_ONLY[1:], "codesign": []}
 HELDOUT_ROOT = 20261216  # root of the study's held-out episode seeds, disjoint from the runs'
 POINTS = 5  # points per continuous gene in the sensitivity table
 DEFAULTS: dict[str, Any] = {
@@ -101,7 +105,7 @@ QUICK = {
 def overrides(arm: str, seed: int, args: argparse.Namespace) -> list[str]:
     """The ``--set`` overrides of one run of an arm."""
     out = [
-        f"name=codesign-{arm}-s{seed}",
+        f"name=codesign-{arm.replace('+', '-')}-s{seed}",
         f"seed={seed}",
         f"evolution.generations={args.generations}",
         f"optimiser.population={args.population}",
@@ -118,19 +122,21 @@ def overrides(arm: str, seed: int, args: argparse.Namespace) -> list[str]:
 
 
 def run_arm(arm: str, seed: int, args: argparse.Namespace, runs: Path) -> tuple[RunDir, float]:
-    """One search + validation (reused when that run already finished), and its wall time."""
+    """One search + validation (reused when that run already finished), and the seconds its
+    search evaluations took (from its store, so a reused run reports the same)."""
     loaded = load_spec(EXAMPLE, overrides=overrides(arm, seed, args))
     path = runs / loaded.spec.name
     if is_run_dir(path):
         run = RunDir.open(path)
-        if run.manifest().get("status") == "finished" and run.load_validation():
-            return run, float("nan")
-        raise SystemExit(f"{path} exists and did not finish; remove it or pick --runs-dir")
-    start = time.perf_counter()
-    outcome = start_run(loaded, runs, 1, QuietDisplay(), ["bench/codesign.py"])
-    if outcome.status != "finished":
-        raise SystemExit(f"{loaded.spec.name}: {outcome.message}")
-    return outcome.run, time.perf_counter() - start
+        if run.manifest().get("status") != "finished" or not run.load_validation():
+            raise SystemExit(f"{path} exists and did not finish; remove it or pick --runs-dir")
+    else:
+        outcome = start_run(loaded, runs, 1, QuietDisplay(), ["bench/codesign.py"])
+        if outcome.status != "finished":
+            raise SystemExit(f"{loaded.spec.name}: {outcome.message}")
+        run = outcome.run
+    with run.database(readonly=True) as db:
+        return run, sum(g.wall_time for g in db.generations())
 
 
 def validated_best(run: RunDir) -> Design:
@@ -146,11 +152,20 @@ def heldout_seeds(n: int) -> list[int]:
     return [derive_seed(HELDOUT_ROOT, VALIDATION, e) for e in range(n)]
 
 
-def scores(scenario: Scenario, design: Design, seeds: list[int]) -> list[float]:
-    """The held-out objective of each episode [-] (inf for a failed or rejected one)."""
+METRICS = ("distance", "normalized_deviation", "cost_of_transport")  # [m], [-], [-]
+
+
+def scores(
+    scenario: Scenario, design: Design, seeds: list[int], metrics: dict[str, Any] | None = None
+) -> list[float]:
+    """The held-out objective of each episode [-] (inf for a failed or rejected one); the mean
+    of each of :data:`METRICS` over the successful episodes goes into ``metrics``."""
     result = evaluate_design(scenario, design, seeds)
     if not result.episodes:
         return [math.inf] * len(seeds)
+    ok = [e.metrics for e in result.episodes if e.ok and e.metrics is not None]
+    if metrics is not None and ok:
+        metrics.update({m: float(np.mean([getattr(x, m) for x in ok])) for m in METRICS})
     return [float(e.objective) if e.ok else math.inf for e in result.episodes]
 
 
@@ -212,17 +227,20 @@ def study(args: argparse.Namespace, runs: Path) -> dict[str, Any]:
     standard = design_from_tip(scenario.spec.robot.standard_tip)
     out: dict[str, Any] = {"settings": {k: getattr(args, k) for k in DEFAULTS}, "runs": []}
     out["settings"]["steps"] = args.steps or scenario.spec.episode.steps
-    out["standard"] = _mean(standard_scores := scores(scenario, standard, seeds))
+    standard_metrics: dict[str, Any] = {}
+    standard_scores = scores(scenario, standard, seeds, standard_metrics)
+    out["standard"] = {**_mean(standard_scores), "metrics": standard_metrics}
     by_arm: dict[str, dict[int, list[float]]] = {arm: {} for arm in ARMS}
     best_codesign: tuple[float, Design] | None = None
     for seed in range(args.seeds):
         for arm in ARMS:
             run, wall = run_arm(arm, seed, args, runs)
             design = validated_best(run)
-            values = scores(scenario, design, seeds)
+            metrics: dict[str, Any] = {}
+            values = scores(scenario, design, seeds, metrics)
             by_arm[arm][seed] = values
-            entry = {"arm": arm, "seed": seed, "wall_time_s": round(wall, 1), "design":
-                     design.to_dict(), "heldout": _mean(values),
+            entry = {"arm": arm, "seed": seed, "evaluation_time_s": round(wall, 1), "design":
+                     design.to_dict(), "heldout": _mean(values), "metrics": metrics,
                      "vs_standard": paired(values, standard_scores)}  # fmt: skip
             out["runs"].append(entry)
             print(f"{arm} s{seed}: held-out {entry['heldout']['mean']} ({wall:.0f} s)", flush=True)
@@ -230,20 +248,25 @@ def study(args: argparse.Namespace, runs: Path) -> dict[str, Any]:
             clean = mean is not None and entry["heldout"]["failures"] == 0
             if arm == "codesign" and clean and (best_codesign is None or mean < best_codesign[0]):
                 best_codesign = (mean, design)
-    out["gain"] = {
-        "per_seed": {
-            s: paired(by_arm["codesign"][s], by_arm["tips"][s]) for s in range(args.seeds)
-        },
-        "pooled": paired(
-            [v for s in range(args.seeds) for v in by_arm["codesign"][s]],
-            [v for s in range(args.seeds) for v in by_arm["tips"][s]],
-        ),
+    out["gains"] = {
+        f"{a} - {b}": _gain(by_arm[a], by_arm[b], args.seeds)
+        for a, b in (("codesign", "tips"), ("tips+gait", "tips"), ("codesign", "tips+gait"))
     }
     if best_codesign is not None:
         chosen = seeds[: args.sensitivity_episodes]
         out["sensitivity"] = {"design": best_codesign[1].to_dict(),
                               "rows": sensitivity(scenario, best_codesign[1], chosen)}  # fmt: skip
     return out
+
+
+def _gain(a: dict[int, list[float]], b: dict[int, list[float]], seeds: int) -> dict[str, Any]:
+    """Paired ``a - b`` per seed and pooled over seeds' episodes."""
+    return {
+        "per_seed": {s: paired(a[s], b[s]) for s in range(seeds)},
+        "pooled": paired(
+            [v for s in range(seeds) for v in a[s]], [v for s in range(seeds) for v in b[s]]
+        ),
+    }
 
 
 def _fmt(value: Any, digits: int = 4) -> str:
@@ -264,19 +287,31 @@ def _ci(entry: dict[str, Any]) -> str:
 
 def summary_tables(results: dict[str, Any]) -> str:
     """The study's tables as Markdown (what docs/codesign.md shows)."""
-    head = "| arm | seed | held-out objective [-] (95 % CI) | failed | vs standard [-] | verdict |"
-    lines = [head, "|---|---|---|---|---|---|"]
+    head = (
+        "| arm | seed | held-out objective [-] (95 % CI) | failed | vs standard [-] | verdict "
+        "| distance [m] | Eq. 3.3 [-] | Eq. 3.2 [-] |"
+    )
+    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
     for r in results["runs"]:
-        vs = r["vs_standard"]
-        lines.append(f"| {r['arm']} | {r['seed']} | {_ci(r['heldout'])} | "
-                     f"{r['heldout']['failures']} | {_ci(vs)} | {vs['verdict']} |")  # fmt: skip
-    lines += ["", f"standard leg: {_ci(results['standard'])}", "",
-              "| seed | codesign - tips [-] (95 % CI, paired by episode) | verdict |",
-              "|---|---|---|"]  # fmt: skip
-    for seed, g in results["gain"]["per_seed"].items():
-        lines.append(f"| {seed} | {_ci(g)} | {g['verdict']} |")
-    pooled = results["gain"]["pooled"]
-    lines.append(f"| pooled ({pooled['n']} pairs) | {_ci(pooled)} | {pooled['verdict']} |")
+        vs, m = r["vs_standard"], r.get("metrics", {})
+        cells = " | ".join(_fmt(m.get(k)) for k in METRICS)
+        failed = r["heldout"]["failures"]
+        lines.append(
+            f"| {r['arm']} | {r['seed']} | {_ci(r['heldout'])} | {failed} | {_ci(vs)} | "
+            f"{vs['verdict']} | {cells} |"
+        )
+    standard = results["standard"]
+    cells = ", ".join(f"{k} {_fmt(standard.get('metrics', {}).get(k))}" for k in METRICS)
+    lines += ["", f"standard leg: {_ci(standard)} ({cells})", "",
+              "| comparison | seed | difference [-] (95 % CI, paired by episode) | verdict |",
+              "|---|---|---|---|"]  # fmt: skip
+    for name, gain in results["gains"].items():
+        for seed, g in gain["per_seed"].items():
+            lines.append(f"| {name} | {seed} | {_ci(g)} | {g['verdict']} |")
+        pooled = gain["pooled"]
+        lines.append(
+            f"| {name} | pooled ({pooled['n']} pairs) | {_ci(pooled)} | {pooled['verdict']} |"
+        )
     sens = results.get("sensitivity")
     if sens:
         lines += ["", "| gene | unit | best | held-out objective at each point [-] | range [-] |",
@@ -290,6 +325,17 @@ def summary_tables(results: dict[str, Any]) -> str:
             lines.append(f"| {row['gene']} | {row['unit']} | {best} | {cells} | "
                          f"{_fmt(row['range'])} |")  # fmt: skip
     return "\n".join(lines)
+
+
+def strict(value: Any) -> Any:
+    """``value`` with every non-finite float as ``None`` (strict JSON)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict(v) for v in value]
+    return value
 
 
 def parse_args() -> argparse.Namespace:
@@ -318,7 +364,7 @@ def main() -> None:
         runs = args.runs_dir or Path(tmp)
         results = study(args, runs)
     results["wall_time_s"] = round(time.perf_counter() - start, 1)
-    text = json.dumps(results, indent=1, default=str)
+    text = json.dumps(strict(results), indent=1, default=str, allow_nan=False)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(text + "\n")

@@ -180,3 +180,36 @@ def test_optimisers_bench_compares_at_equal_budget_and_reprints_its_json(tmp_pat
     assert "not tested (1 seeds)" in out  # one seed gives no verdict
     reprinted = _bench("optimisers.py", "--summary", str(out_file))
     assert reprinted.strip() == out.strip().split("\n", 3)[3].strip()
+
+
+def test_codesign_bench_pairs_every_arm_on_the_same_held_out_episodes(tmp_path) -> None:
+    import json
+
+    out_file = tmp_path / "codesign.json"
+    out = _bench("codesign.py", "--quick", "--out", str(out_file))
+
+    def no_nan(name: str) -> None:
+        raise AssertionError(f"{name} in the JSON")
+
+    data = json.loads(out_file.read_text(), parse_constant=no_nan)  # strict JSON
+    arms = [r["arm"] for r in data["runs"]]
+    assert arms == ["tips", "tips+gait", "codesign"]
+    tips, gait, codesign = data["runs"]
+    assert set(tips["design"]) <= {"primitive", "height", "width", "mass", "spring_constant",
+                                   "joints"}  # fmt: skip
+    assert "gait_frequency" in gait["design"] and "shape" not in gait["design"]
+    assert "gait_frequency" in codesign["design"]
+    for run in data["runs"]:
+        assert run["evaluation_time_s"] > 0 and run["metrics"]["distance"] > 0
+    # the pooled difference is the mean of the per-episode differences of the two arms
+    g = data["gains"]["codesign - tips"]["pooled"]
+    assert g["n"] == 2 and set(data["gains"]) == {
+        "codesign - tips", "tips+gait - tips", "codesign - tips+gait"
+    }  # fmt: skip
+    rows = data["sensitivity"]["rows"]
+    assert {r["gene"] for r in rows} >= {"gait.frequency", "front.leg_shape", "front.tip_mass"}
+    dead = [r for r in rows if not r["active"]]
+    assert dead and all(r["range"] == 0 for r in dead)  # genes without effect change nothing
+    assert "| codesign - tips | pooled (2 pairs) |" in out
+    reprinted = _bench("codesign.py", "--summary", str(out_file))
+    assert reprinted.strip() in out
