@@ -56,7 +56,7 @@ import numpy as np  # noqa: E402
 from roachevo.design.genome import DesignSpace, design_from_tip  # noqa: E402
 from roachevo.design.record import Design  # noqa: E402
 from roachevo.evolve.validation import t_interval  # noqa: E402
-from roachevo.runs.runner import QuietDisplay, start_run  # noqa: E402
+from roachevo.runs.runner import QuietDisplay, resume_run, start_run  # noqa: E402
 from roachevo.seeding import VALIDATION, derive_seed  # noqa: E402
 from roachevo.sim.episode import Scenario  # noqa: E402
 from roachevo.sim.evaluate import evaluate_design  # noqa: E402
@@ -126,15 +126,18 @@ def run_arm(arm: str, seed: int, args: argparse.Namespace, runs: Path) -> tuple[
     search evaluations took (from its store, so a reused run reports the same)."""
     loaded = load_spec(EXAMPLE, overrides=overrides(arm, seed, args))
     path = runs / loaded.spec.name
-    if is_run_dir(path):
+    if is_run_dir(path) and RunDir.open(path).manifest().get("status") == "finished":
         run = RunDir.open(path)
-        if run.manifest().get("status") != "finished" or not run.load_validation():
-            raise SystemExit(f"{path} exists and did not finish; remove it or pick --runs-dir")
-    else:
-        outcome = start_run(loaded, runs, 1, QuietDisplay(), ["bench/codesign.py"])
+    else:  # a new run, or one a kill interrupted: resumed to the same rows
+        if is_run_dir(path):
+            outcome = resume_run(path, None, 1, QuietDisplay())
+        else:
+            outcome = start_run(loaded, runs, 1, QuietDisplay(), ["bench/codesign.py"])
         if outcome.status != "finished":
             raise SystemExit(f"{loaded.spec.name}: {outcome.message}")
         run = outcome.run
+    if not run.load_validation():
+        raise SystemExit(f"{path} has no validation.json; run `roachevo verify` on it or remove it")
     with run.database(readonly=True) as db:
         return run, sum(g.wall_time for g in db.generations())
 
