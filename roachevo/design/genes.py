@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from roachevo.design.record import Design, LegDesign
-from roachevo.spec.gene_catalog import GAIT_GENE, GAIT_GENES, LEG_GENE, LEG_GENES, GeneInfo
+from roachevo.spec.gene_catalog import GAIT_GENES, LEG_GENE, LEG_GENES, GeneInfo
 from roachevo.spec.gene_space import GaitGenes, GeneRange, LegGenes
 from roachevo.spec.search import DesignSpace as DesignSpaceSpec
 
@@ -163,17 +163,6 @@ def redesigned_groups(space: DesignSpaceSpec) -> tuple[str, ...]:
     if space.groups is None:
         return () if space.gait is not None else ("front",)
     return tuple(g for g in ("front", "middle", "rear") if getattr(space.groups, g) is not None)
-
-
-def gene_by_name(genes: tuple[Gene, ...], name: str) -> Gene:
-    """The gene called ``name`` (``front.tip_mass``); KeyError listing the known names."""
-    for gene in genes:
-        if gene.name == name:
-            return gene
-    raise KeyError(f"no gene {name!r}; genes: {', '.join(g.name for g in genes)}")
-
-
-__all__ = ["GAIT_GENE", "GENE_GROUPS", "Gene", "gene_by_name", "genes_of", "redesigned_groups"]
 
 
 def _canonical_leg(values: dict[str, Any]) -> dict[str, Any]:
