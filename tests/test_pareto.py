@@ -363,3 +363,12 @@ def test_penalised_designs_never_enter_the_front(tmp_path: Path) -> None:
     feasible = {json.dumps(r.design, sort_keys=True) for r in rows if r.feasible}
     for front in fronts:
         assert {json.dumps(m["design"], sort_keys=True) for m in front.members} <= feasible
+
+
+@pytest.mark.parametrize("value", ["null", "3", "[deviation]", "pareto"])
+def test_an_objective_that_is_not_a_mapping_is_one_located_line(value: str) -> None:
+    with pytest.raises(SpecError) as info:
+        load_text(f"version: 1\nname: x\nobjective: {value}\n", "bad.yaml")
+    (problem,) = info.value.problems
+    assert problem.path == "objective" and problem.line == 3
+    assert "expected a mapping" in problem.message

@@ -228,14 +228,24 @@ class ParetoObjective(SpecModel):
         return tuple(float(self.reference[m]) for m in self.metrics)
 
 
-def _objective_tag(value: Any) -> str:
-    kind = value.get("kind", "weighted") if isinstance(value, dict) else value.kind
+def _objective_tag(value: Any) -> str | None:
+    if isinstance(value, dict):
+        kind = value.get("kind", "weighted")
+    elif isinstance(value, (WeightedObjective, ParetoObjective)):
+        kind = value.kind
+    else:
+        return None  # not a mapping: the custom error below
     return kind if kind in ("weighted", "pareto") else "weighted"
 
 
 Objective = Annotated[
     Annotated[WeightedObjective, Tag("weighted")] | Annotated[ParetoObjective, Tag("pareto")],
-    Discriminator(_objective_tag),
+    Discriminator(
+        _objective_tag,
+        custom_error_type="objective",
+        custom_error_message="expected a mapping: {kind: weighted, terms: [...]} or "
+        "{kind: pareto, metrics: [...]}",
+    ),
 ]
 
 
