@@ -210,6 +210,12 @@ def test_bad_gene_declarations_are_refused_one_line_each() -> None:
         "repeated: sphere" in m
         for m in _problems(base + "  groups: {rear: {primitive: [sphere, sphere]}}\n")
     )
+    # a standard start the space cannot hold is refused before the run, not at its start
+    for body in (
+        "  initial: standard\n  groups: {front: {primitive: [sphere]}}\n",
+        "  initial: standard\n  primitives: [sphere]\n",
+    ):
+        assert any("standard tip's primitive 'cylinder'" in m for m in _problems(base + body))
 
 
 def test_constraints_weigh_every_group_with_the_structure_the_walker_builds() -> None:

@@ -146,3 +146,11 @@ def test_file_problems(tmp_path: Path, write) -> None:
         load_spec(tmp_path)
     with pytest.raises(SpecError, match="not UTF-8"):
         load_spec(write(b"\xff\xfe\x00garbage\x89PNG"))
+
+
+def test_a_key_ending_in_a_newline_is_quoted_on_its_one_line() -> None:
+    """``^...$`` also matched before a trailing newline, so such a key was printed raw."""
+    with pytest.raises(SpecError) as info:
+        load_text('version: 1\nname: x\n"seed\\n": 3\n', "bad.yaml")
+    (line,) = info.value.report().splitlines()
+    assert line.startswith("'seed\\n' (line 3, column 1): unknown key")

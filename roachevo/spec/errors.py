@@ -54,7 +54,7 @@ def dotted(where: Where) -> str:
 
 def _part(part: str | int) -> str:
     text = str(part)
-    return text if _PLAIN_KEY.match(text) else ascii(text)
+    return text if _PLAIN_KEY.fullmatch(text) else ascii(text)
 
 
 def locate(doc: Document, where: Where, *, key: bool, overrides: set[Where]) -> SpecProblem:

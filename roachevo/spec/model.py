@@ -243,9 +243,32 @@ def _declared_initial_problems(spec: Spec, tip: TipSpec) -> list[Problem]:
     return out
 
 
+def _standard_start_problems(spec: Spec) -> list[Problem]:
+    """``initial: standard`` needs the standard tip's primitive and joints among the choices
+    (its continuous values are clipped into the bounds, as any start is)."""
+    space, standard = spec.design_space, spec.robot.standard_tip
+    if space.declared:
+        front = space.groups.front if space.groups else None
+        primitives = front.primitive if front else None
+        joints = (front.joints.min, front.joints.max) if front and front.joints else None
+    else:
+        primitives, joints = list(space.primitives), (space.joints.min, space.joints.max)
+    loc: Loc = ("design_space", "initial")
+    out: list[Problem] = []
+    if primitives is not None and standard.primitive not in primitives:
+        out.append((loc, f"'standard': the standard tip's primitive {standard.primitive!r} is "
+                    f"not among the allowed ({', '.join(primitives)})"))  # fmt: skip
+    if joints is not None and not joints[0] <= standard.joints <= joints[1]:
+        out.append((loc, f"'standard': the standard tip's {standard.joints} joints are outside "
+                    f"[{joints[0]}, {joints[1]}]"))  # fmt: skip
+    return out
+
+
 def _initial_design_problems(spec: Spec) -> list[Problem]:
     space = spec.design_space
     tip = space.initial
+    if tip == "standard":
+        return _standard_start_problems(spec)
     if not isinstance(tip, TipSpec):
         return []
     if space.declared:
