@@ -11,11 +11,11 @@ import pytest
 from typer.testing import CliRunner
 
 from roachevo.cli.app import app
-from roachevo.design.constraints import check, repair
+from roachevo.design.constraints import check, repair, sample_feasible
 from roachevo.design.gene_table import REPORT_GENES, display_genes, gene_defaults, gene_value
-from roachevo.design.genes import design_key, genes_of
+from roachevo.design.genes import design_key
 from roachevo.design.genome import DesignSpace, Genome
-from roachevo.design.io import design_yaml, load_design_file
+from roachevo.design.io import design_yaml, initial_design, load_design_file
 from roachevo.design.legs import LegBuild, structure_mass, structure_volume
 from roachevo.design.record import Design, LegDesign
 from roachevo.evolve.validation import distinct_best
@@ -282,7 +282,15 @@ def test_genes_of_every_example_decode_to_feasible_designs() -> None:
     for path in sorted((ROOT / "examples").glob("*.yaml")):
         spec = load_text(path.read_text(), str(path)).spec
         space = DesignSpace.of(spec)
-        assert [g.name for g in space.genes] == [g.name for g in genes_of(spec.design_space)]
+        rng = np.random.default_rng(0)
+        for _ in range(5):
+            design = space.decode(sample_feasible(space, spec, rng))
+            assert check(design, spec).feasible, path.name
+            # every declared gene holds a value inside its bounds
+            for gene in space.cont_genes:
+                assert gene.lo <= space.value(gene, design) <= gene.hi, (path.name, gene.name)
+        start = space.decode(space.encode(initial_design(spec)))
+        assert check(start, spec).feasible, path.name
 
 
 def test_a_run_made_before_genes_were_declared_resumes_as_it_would_have(tmp_path: Path) -> None:

@@ -10,7 +10,7 @@ from pydantic import ValidationError
 
 from roachevo.design.constraints import sample_feasible
 from roachevo.design.genome import DesignSpace, design_from_tip
-from roachevo.design.record import TIP_FIELDS, Design, LegDesign
+from roachevo.design.record import GAIT_FIELDS, STRUCTURE_FIELDS, TIP_FIELDS, Design, LegDesign
 from roachevo.seeding import INITIAL, rng_for
 from roachevo.spec.design_file import DesignFile, LegFile
 from roachevo.spec.errors import SpecError, SpecProblem, problems_from
@@ -20,8 +20,6 @@ from roachevo.spec.robot import TipSpec
 from roachevo.spec.yamlio import YamlProblem, dump, parse
 
 NAMED = ("standard", "initial", "random")
-LEG_EXTRAS = ("spoke_length", "shape", "arc_radius", "arc_angle", "thickness")
-GAIT_FIELDS = ("gait_frequency", "duty", "stance_sweep", "steer_gain")
 
 
 def initial_design(spec: Spec) -> Design:
@@ -65,7 +63,7 @@ def load_design_file(path: str | Path) -> Design:
 
 def _leg(leg: LegFile) -> LegDesign:
     tip = design_from_tip(leg)
-    extra = {name: getattr(leg, name) for name in LEG_EXTRAS}
+    extra = {name: getattr(leg, name) for name in STRUCTURE_FIELDS}
     return LegDesign(**{name: getattr(tip, name) for name in TIP_FIELDS}, **extra)
 
 

@@ -138,6 +138,8 @@ class LegDesign:
 
 
 TIP_FIELDS = ("primitive", "height", "width", "mass", "spring_constant", "joints")
+STRUCTURE_FIELDS = ("spoke_length", "shape", "arc_radius", "arc_angle", "thickness")
+GAIT_FIELDS = ("gait_frequency", "duty", "stance_sweep", "steer_gain")  # Design's, None = robot's
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from roachevo.design import legs
-from roachevo.design.record import Design, coerce_numbers
+from roachevo.design.record import GAIT_FIELDS, Design, coerce_numbers
 from roachevo.sim import arenas, legs_mjcf
 from roachevo.sim.arenas import Terrain, TerrainParams
 
@@ -37,7 +37,6 @@ MAX_SPIN = 200.0  # rad/s of the torso
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 TWO_PI = 2.0 * math.pi
 PAYLOAD_RADIUS = 0.01  # m, the payload sphere at the body's centre (no contacts)
-GAIT_FIELDS = ("gait_frequency", "duty", "stance_sweep", "steer_gain")  # a design may set
 
 
 @dataclass(frozen=True)

@@ -8,21 +8,19 @@ units and physical limits come from :mod:`roachevo.spec.gene_catalog`.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from roachevo.spec.base import IntRange, LegShape, Primitive, SpecModel
+from roachevo.spec.base import IntRange, LegShape, Primitive, Range, SpecModel
 from roachevo.spec.gene_catalog import GAIT_GENE, LEG_GENE, GeneInfo
 
 Scale = Literal["linear", "log"]
 
 
-class GeneRange(SpecModel):
+class GeneRange(Range):
     """Bounds of one continuous gene, in its unit (see the gene's description)."""
 
-    min: float = Field(description="Lower bound (inclusive), in the gene's unit.")
-    max: float = Field(description="Upper bound (inclusive), in the gene's unit.")
     scale: Scale | None = Field(
         None,
         description=(
@@ -35,9 +33,7 @@ class GeneRange(SpecModel):
     )
 
     @model_validator(mode="after")
-    def _ordered(self) -> GeneRange:
-        if self.min > self.max:
-            raise ValueError(f"min ({self.min:g}) must be <= max ({self.max:g})")
+    def _log_positive(self) -> GeneRange:
         if self.scale == "log" and self.min <= 0:
             raise ValueError("a log-scaled gene needs min > 0")
         return self
@@ -77,9 +73,24 @@ def _desc(name: str, catalogue: dict[str, GeneInfo], what: str) -> str:
     return f"{what}{unit}; null = not a gene (kept at the standard value)."
 
 
-class LegGenes(SpecModel):
+class _GeneSection(SpecModel):
+    """A mapping of gene names to ranges or choices, checked against its ``catalogue``."""
+
+    catalogue: ClassVar[dict[str, GeneInfo]] = {}
+
+    @model_validator(mode="after")
+    def _within_limits(self) -> _GeneSection:
+        problems = _gene_problems(self, self.catalogue)
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+class LegGenes(_GeneSection):
     """The genes of one leg pair (left and right legs identical). Leave a gene out to keep it
     at the standard leg's value."""
+
+    catalogue: ClassVar[dict[str, GeneInfo]] = LEG_GENE
 
     tip_height: GeneRange | None = Field(
         None, description=_desc("tip_height", LEG_GENE, "Tip extent along the leg")
@@ -118,13 +129,6 @@ class LegGenes(SpecModel):
     def _unique(cls, values: list[str] | None) -> list[str] | None:
         return None if values is None else unique_list(values, "choice")
 
-    @model_validator(mode="after")
-    def _within_limits(self) -> LegGenes:
-        problems = _gene_problems(self, LEG_GENE)
-        if problems:
-            raise ValueError("; ".join(problems))
-        return self
-
 
 class LegGroups(SpecModel):
     """Leg pairs to redesign, each with its own genes; a pair left out keeps standard legs."""
@@ -134,9 +138,11 @@ class LegGroups(SpecModel):
     rear: LegGenes | None = Field(None, description="The rear pair.")
 
 
-class GaitGenes(SpecModel):
+class GaitGenes(_GeneSection):
     """Genes of the open-loop gait, co-designed with the legs. Leave a gene out to keep the
     robot's value."""
+
+    catalogue: ClassVar[dict[str, GeneInfo]] = GAIT_GENE
 
     frequency: GeneRange | None = Field(
         None, description=_desc("frequency", GAIT_GENE, "Leg revolutions per second")
@@ -150,10 +156,3 @@ class GaitGenes(SpecModel):
     steering_gain: GeneRange | None = Field(
         None, description=_desc("steering_gain", GAIT_GENE, "Left/right phase-rate gain")
     )
-
-    @model_validator(mode="after")
-    def _within_limits(self) -> GaitGenes:
-        problems = _gene_problems(self, GAIT_GENE)
-        if problems:
-            raise ValueError("; ".join(problems))
-        return self
