@@ -1,58 +1,138 @@
-"""Benchmark: a whole ``roachevo run`` against the C floor, measured in the same run.
+"""Benchmark: a whole ``roachevo run`` against the C floor of its own episodes.
 
-1. The C-floor episode rate on 2 worker processes, exactly as ``bench/evaluate.py`` measures
-   it (``mujoco.rollout`` replaying roachevo's own controls, compilation included).
-2. The episode rate of whole ``roachevo run`` invocations on 2 workers (process backend), in a
-   fresh process, everything included: imports, worker start-up, the optimiser, the database,
-   checkpoints.
+1. A whole ``roachevo run`` on 2 workers (process backend), in a fresh process, everything
+   included: imports, worker start-up, the optimiser, the database, checkpoints, the summary.
+   Held-out validation is switched off (``validation.episodes=0``), so every episode the run
+   simulates is a row of its database.
+2. The C floor of exactly that workload: every episode of every simulated evaluation in the
+   run's database (the standard and initial designs included), rebuilt and replayed in C with
+   ``mujoco.rollout`` from its own initial state with the hip controls roachevo applied
+   (recorded first, outside the timing), as many steps as the run simulated (an episode that
+   failed stopped early there too), on a pool of 2 worker processes, compilation included.
+   Best of ``--repeats``.
 
-It prints both rates and their ratio for flat and hilly ground (goal: whole loop >= 0.6x the
-C floor), plus the peak memory of the run's main process (goal for a 50-generation run:
-under 1 GiB). Run from the repository root::
+It prints the run's wall time and the floor's, their ratio (floor time / run time: the run's
+rate as a fraction of the floor's; goal >= 0.8x at G = 8 on flat and on hills), the time to
+the run's first finished batch of evaluations (see ``bench/run.py``), and the peak memory of
+the run's main process. Run from the repository root::
 
-    python bench/end_to_end.py [--generations 10]
+    python bench/end_to_end.py [--generations 8] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import multiprocessing
 import os
 import sys
+import tempfile
+import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
+sys.path.insert(0, str(ROOT))
 
-import evaluate as floor  # noqa: E402
 import run as whole  # noqa: E402
 
 SPECS = {"flat": "flat-straight.yaml", "hills": "hilly-straight.yaml"}
 
 
+@functools.cache
+def _scenario(run_dir: str):
+    from roachevo.sim.episode import Scenario
+    from roachevo.store import RunDir
+
+    return Scenario.from_spec(RunDir.open(run_dir).loaded_spec().spec)
+
+
+def _record(args: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """(initial state, hip controls per physics step) of one episode, as roachevo ran it."""
+    from roachevo.design.record import Design
+    from roachevo.sim import conditions
+    from roachevo.sim.episode import run_episode, start_state
+
+    run_dir, design_dict, seed = args
+    import mujoco
+
+    base = _scenario(run_dir)
+    design = Design.from_dict(design_dict)
+    result = run_episode(base, design, seed, keep_recording=True)
+    scenario, start = conditions.apply(base, conditions.draw(base.conditions, seed))
+    walker = scenario.build(design)
+    state = start_state(scenario, walker, seed, start, mujoco.MjData(walker.model))
+    gait = walker.gait()
+    gait.reset(start.gait_phase, start.gait_phase)
+    steer = result.recording.steer
+    ctrl = np.array([gait.step(float(u)) for u in steer]).reshape(len(steer), -1)
+    return state, np.repeat(ctrl, walker.substeps, axis=0)
+
+
+def _replay(args: tuple) -> int:
+    """Build the episode's model and replay its controls in C; the physics steps taken."""
+    import mujoco
+    from mujoco import rollout
+
+    from roachevo.design.record import Design
+    from roachevo.sim import conditions
+
+    run_dir, design_dict, seed, state, controls = args
+    base = _scenario(run_dir)
+    scenario, _ = conditions.apply(base, conditions.draw(base.conditions, seed))
+    walker = scenario.build(Design.from_dict(design_dict))
+    rollout.rollout(walker.model, mujoco.MjData(walker.model), state, controls)
+    return len(controls)
+
+
+def episodes_of(run_dir: Path) -> list[tuple[str, dict, int]]:
+    """(run, design, seed) of every episode the run simulated (infeasible designs never are)."""
+    from roachevo.store import RunDir
+
+    with RunDir.open(run_dir).database(readonly=True) as db:
+        rows = db.evaluations()
+    return [(str(run_dir), r.design, s) for r in rows if r.feasible for s in r.seeds]
+
+
+def c_floor_wall(run_dir: Path, repeats: int) -> tuple[float, int]:
+    """Best wall time [s] of replaying all the run's episodes on 2 workers, and their count."""
+    jobs = episodes_of(run_dir)
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(2) as pool:
+        recorded = pool.map(_record, jobs, chunksize=4)
+        replays = [(*job, s, c) for job, (s, c) in zip(jobs, recorded, strict=True)]
+        pool.map(_replay, replays[:4], chunksize=1)  # both workers build their scenario first
+        best = float("inf")
+        for _ in range(repeats):
+            start = time.perf_counter()
+            pool.map(_replay, replays, chunksize=1)
+            best = min(best, time.perf_counter() - start)
+    return best, len(jobs)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--generations", type=int, default=10, help="generations per run")
-    parser.add_argument("--designs", type=int, default=8, help="designs for the C floor")
+    parser.add_argument("--generations", type=int, default=8, help="generations per run")
+    parser.add_argument("--repeats", type=int, default=3, help="best of N floor timings")
+    parser.add_argument("--only", choices=sorted(SPECS), help="one scenario only")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    ctx = multiprocessing.get_context("spawn")
-    floor._prepare(args.designs)
-    with floor.start_pool(ctx, args.designs) as pool:
-        rates = {
-            kind: max(floor.measure("c_floor", kind, args.designs, 2, pool) for _ in range(3))
-            for kind in SPECS
-        }
     print(
-        f"{'scenario':8} {'C floor [ep/s]':>14} {'whole run [ep/s]':>16} {'ratio':>6} "
-        f"{'wall [s]':>8} {'peak MiB':>8}"
+        f"{'scenario':8} {'episodes':>8} {'run [s]':>8} {'C floor [s]':>11} {'ratio':>6} "
+        f"{'first batch [s]':>15} {'peak MiB':>8}"
     )
     for kind, name in SPECS.items():
-        spec = ROOT / "examples" / name
-        r = whole.one_run(spec, "process", 2, [f"evolution.generations={args.generations}"])
+        if args.only and kind != args.only:
+            continue
+        with tempfile.TemporaryDirectory() as runs:
+            sets = [f"evolution.generations={args.generations}", "validation.episodes=0"]
+            r = whole.one_run(ROOT / "examples" / name, "process", 2, sets, keep=Path(runs))
+            floor, n = c_floor_wall(Path(runs) / r["name"], args.repeats)
         print(
-            f"{kind:8} {rates[kind]:>14.1f} {r['rate']:>16.1f} {r['rate'] / rates[kind]:>5.2f}x "
-            f"{r['wall']:>8.1f} {r['main_mib']:>8.0f}"
+            f"{kind:8} {n:>8} {r['wall']:>8.2f} {floor:>11.2f} {floor / r['wall']:>5.2f}x "
+            f"{r['first']:>15.2f} {r['main_mib']:>8.0f}"
         )
     return 0
 

@@ -1,13 +1,20 @@
-"""Benchmark: whole ``roachevo run`` invocations, serial vs 2 worker processes.
+"""Benchmark: whole ``roachevo run`` invocations, serial vs 2 worker processes, and start-up.
 
 For each spec it runs ``roachevo run`` in a fresh process (all imports, worker start-up,
 database and checkpoint writes included), once with the serial backend and once with the
 process backend on 2 workers, and prints wall time, evaluations (episodes) per second, the
-parallel speed-up (goal >= 1.7x on 2 cores), the peak resident memory of the main process,
-and that of one evaluation worker. Run from the repository root::
+parallel speed-up (goal >= 1.7x on 2 cores), the time to the first finished evaluations, the
+peak resident memory of the main process, and that of one evaluation worker.
 
-    python bench/run.py                      # quickstart and flat-straight at G = 50
-    python bench/run.py --quick              # quickstart only
+"first [s]" is the time from just before the process is started to the moment the run's first
+batch of evaluations is handed to its database (the loop's first ``EvaluationsDone`` event:
+iteration 0's designs, the standard leg and the initial design, all simulated). The start-up
+section measures it for one method without torch (hill climbing) and one with it (REINFORCE)
+on flat-straight, 2 workers, best of ``--repeats`` (goals: 1.0 s and 2.5 s). Run from the
+repository root::
+
+    python bench/run.py                      # start-up, quickstart, flat-straight at G = 50
+    python bench/run.py --quick              # start-up and quickstart only
 """
 
 from __future__ import annotations
@@ -22,27 +29,47 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DRIVER = """
-import json, resource, sys
+import json, resource, sys, time
 from roachevo.cli.app import app
+from roachevo.evolve.events import EvaluationsDone
+from roachevo.runs import runner
+first = []
+store = runner.StoreWriter.__call__
+def timed(self, event):
+    if isinstance(event, EvaluationsDone) and not first:
+        first.append(time.time())
+    return store(self, event)
+runner.StoreWriter.__call__ = timed
+code = 0
 try:
-    app(sys.argv[1:])
+    app(sys.argv[2:])
 except SystemExit as exc:
     code = exc.code
 self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"code": code, "self_kb": self_kb}), file=sys.stderr)
+t0 = float(sys.argv[1])
+out = {"code": code, "self_kb": self_kb, "first": first[0] - t0 if first else None}
+print(json.dumps(out), file=sys.stderr)
 """
 
 
 def one_run(
-    spec: Path, backend: str, workers: int, overrides: list[str] | None = None
-) -> dict[str, float]:
-    """Run a spec in a fresh process; return wall time, episodes, peak memory."""
+    spec: Path,
+    backend: str,
+    workers: int,
+    overrides: list[str] | None = None,
+    keep: Path | None = None,
+) -> dict:
+    """Run a spec in a fresh process; return wall time, episodes, time to the first finished
+    evaluations, peak memory and the run's name (in ``keep``, if given, else deleted)."""
     extra = [arg for o in overrides or [] for arg in ("--set", o)]
-    with tempfile.TemporaryDirectory() as runs:
+    with tempfile.TemporaryDirectory() as scratch:
+        runs = str(keep or scratch)
+        start_time = time.time()
         cmd = [
             sys.executable,
             "-c",
             DRIVER,
+            str(start_time),
             "run",
             str(spec),
             "--runs-dir",
@@ -69,7 +96,19 @@ def one_run(
         "episodes": episodes,
         "rate": episodes / wall,
         "main_mib": usage["self_kb"] / 1024,
+        "first": usage["first"],
+        "name": summary["run_dir"].rsplit("/", 1)[-1],
     }
+
+
+def startup(repeats: int) -> None:
+    """Time to the first finished evaluations, without torch and with it (best of N)."""
+    spec = ROOT / "examples" / "flat-straight.yaml"
+    print(f"{'start-up (flat-straight, 2 workers)':38} {'first [s]':>9} {'goal [s]':>8}")
+    for kind, goal in (("hill_climb", 1.0), ("reinforce", 2.5)):
+        sets = ["evolution.generations=1", f"optimiser.kind={kind}", "validation.episodes=0"]
+        best = min(one_run(spec, "process", 2, sets)["first"] for _ in range(repeats))
+        print(f"{kind:38} {best:>9.2f} {goal:>8.1f}")
 
 
 def _peak_kib() -> int:
@@ -81,34 +120,29 @@ def _peak_kib() -> int:
 def worker_peak_mib(spec: Path) -> float:
     """Peak memory of one evaluation worker after a few evaluations, reported by the worker
     itself (RUSAGE_CHILDREN would count the parent's pages in every fork+exec helper)."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    from roachevo.backends.process import _init_worker, _work
+    from roachevo.backends.process import ProcessBackend
     from roachevo.design.io import design_from_source
     from roachevo.spec.loader import load_spec
 
     loaded = load_spec(spec).spec
     design = design_from_source(loaded, "standard")
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(
-        1, mp_context=ctx, initializer=_init_worker, initargs=(loaded.model_dump_json(),)
-    ) as pool:
-        for seed in range(5):
-            pool.submit(_work, design, (seed,)).result()
-        return pool.submit(_peak_kib).result() / 1024
+    with ProcessBackend(loaded, 1) as backend:
+        backend.run_episodes([(design, seed) for seed in range(5)])
+        return backend._executor().submit(_peak_kib).result() / 1024
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="quickstart only")
+    parser.add_argument("--quick", action="store_true", help="start-up and quickstart only")
+    parser.add_argument("--repeats", type=int, default=3, help="best of N start-up timings")
     args = parser.parse_args()
+    startup(args.repeats)
     specs = [ROOT / "examples" / "quickstart.yaml"]
     if not args.quick:
         specs.append(ROOT / "examples" / "flat-straight.yaml")
     print(
         f"{'spec':16} {'backend':9} {'wall [s]':>9} {'episodes':>8} {'ep/s':>7} "
-        f"{'speed-up':>8} {'peak MiB':>9}"
+        f"{'speed-up':>8} {'first [s]':>9} {'peak MiB':>9}"
     )
     for spec in specs:
         serial = one_run(spec, "serial", 1)
@@ -117,7 +151,7 @@ def main() -> int:
             speedup = serial["wall"] / r["wall"]
             print(
                 f"{spec.stem:16} {label:9} {r['wall']:>9.1f} {r['episodes']:>8.0f} "
-                f"{r['rate']:>7.1f} {speedup:>7.2f}x {r['main_mib']:>9.0f}"
+                f"{r['rate']:>7.1f} {speedup:>7.2f}x {r['first']:>9.2f} {r['main_mib']:>9.0f}"
             )
     print(f"peak memory of one evaluation worker: {worker_peak_mib(specs[-1]):.0f} MiB")
     return 0

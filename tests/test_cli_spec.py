@@ -80,6 +80,38 @@ def test_init_writes_a_valid_commented_spec(tmp_path: Path) -> None:
     assert run("init", str(target), "--force").exit_code == 0
 
 
+def test_init_writes_the_schema_its_modeline_points_at(tmp_path: Path) -> None:
+    target = tmp_path / "sub" / "exp.yaml"
+    target.parent.mkdir()
+    assert run("init", str(target)).exit_code == 0
+    modeline = target.read_text().splitlines()[0]
+    prefix = "# yaml-language-server: $schema="
+    assert modeline.startswith(prefix)
+    reference = modeline.removeprefix(prefix)
+    assert "://" not in reference  # a file beside the spec, not a web address
+    schema_file = target.parent / reference  # editors resolve it relative to the spec
+    assert schema_file.is_file()
+    assert schema_file.read_text() == run("schema").stdout
+    assert json.loads(schema_file.read_text())["title"] == "Spec"
+    assert run("validate", str(target)).exit_code == 0
+    # a second spec there keeps the identical schema; an out-of-date one is regenerated
+    mtime = schema_file.stat().st_mtime_ns
+    assert run("init", str(target.with_name("b.yaml"))).exit_code == 0
+    assert schema_file.stat().st_mtime_ns == mtime
+    schema_file.write_text("{}\n")
+    result = run("init", str(target.with_name("c.yaml")))
+    assert result.exit_code == 0 and "out of date" in result.stderr
+    assert schema_file.read_text() == schema_text()
+
+
+def test_init_refuses_a_missing_directory_or_the_schema_name(tmp_path: Path) -> None:
+    for target in (tmp_path / "nowhere" / "exp.yaml", tmp_path / "roachevo-spec.schema.json"):
+        result = run("init", str(target))
+        assert result.exit_code == 2
+        assert len(result.stderr.splitlines()) == 1 and "Traceback" not in result.output
+        assert not target.exists()
+
+
 def test_init_into_a_directory_is_refused(tmp_path: Path) -> None:
     result = run("init", str(tmp_path))
     assert result.exit_code == 2

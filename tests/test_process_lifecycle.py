@@ -1,4 +1,10 @@
-"""Worker processes end with the run that started them, however it ends (Linux /proc)."""
+"""No process outlives the run that started it, however it ends (Linux /proc).
+
+A ``roachevo run`` on the process backend (2 workers and multiprocessing's resource tracker)
+and on a private Ray instance (GCS, raylet, agents, actors, roachevo's reaper) is killed
+mid-batch with SIGKILL, SIGTERM or SIGHUP; 3 s after the run's process is gone, none of the
+processes it started may be alive.
+"""
 
 from __future__ import annotations
 
@@ -11,58 +17,81 @@ from pathlib import Path
 
 import pytest
 
+from roachevo.backends.reaper import descendants
+
 from .conftest import ROOT
 
 pytestmark = [
     pytest.mark.slow,
     pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc"),
 ]
+GRACE_S = 3.0  # the issue's bound: nothing alive 3 s after the run's process is gone
 
 
-def _children(pid: int) -> set[int]:
-    """PIDs whose parent is ``pid``."""
-    out = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / "stat").read_text()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-                out.add(int(entry.name))
-    return out
-
-
-def _alive(pid: int) -> bool:
+def _alive(pid: int, started: int) -> bool:
+    """Whether ``pid`` still runs as the process that started at ``started`` (not a zombie)."""
     try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     except OSError:
         return False
-    return state != "Z"
+    return fields[0] not in ("Z", "X") and int(fields[19]) == started
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
-def test_workers_end_when_the_run_is_killed(tmp_path: Path, sig: signal.Signals) -> None:
-    cmd = [sys.executable, "-m", "roachevo", "run", str(ROOT / "examples" / "quickstart.yaml")]
-    cmd += ["--runs-dir", str(tmp_path), "--workers", "2", "--set", "evaluation.backend=process"]
-    cmd += ["--set", "evolution.generations=1000"]
-    run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+def _cmdline(pid: int) -> bytes:
     try:
-        deadline = time.monotonic() + 120
-        workers: set[int] = set()
-        while len(workers) < 2 and time.monotonic() < deadline:  # pool up, tracker aside
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
+def _kill_mid_batch(cmd: list[str], ready: bytes, count: int, sig: signal.Signals) -> None:
+    """Start ``cmd``; once ``count`` descendants whose command line holds ``ready`` run (the
+    workers, busy with a batch), send ``sig``; assert every descendant ends within 3 s."""
+    env = {**os.environ, "RAY_AUTH_MODE": "disabled"}
+    run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    try:
+        deadline = time.monotonic() + 180
+        kids: dict[int, int] = {}
+        while time.monotonic() < deadline:
             time.sleep(0.5)
-            kids = _children(run.pid)
-            workers = {p for p in kids if b"spawn_main" in Path(f"/proc/{p}/cmdline").read_bytes()}
-        assert len(workers) == 2, "the pool never started"
-        tracker = _children(run.pid) - workers
+            kids = descendants(run.pid)
+            if sum(ready in _cmdline(p) for p in kids) >= count:
+                break
+        assert sum(ready in _cmdline(p) for p in kids) >= count, "the workers never started"
+        time.sleep(1.0)  # mid-batch
+        kids.update(descendants(run.pid))
         os.kill(run.pid, sig)
-        run.wait(timeout=30)
-        deadline = time.monotonic() + 15
-        while any(_alive(p) for p in workers | tracker) and time.monotonic() < deadline:
-            time.sleep(0.2)
-        left = sorted(p for p in workers | tracker if _alive(p))
-        assert not left, f"processes outlived the run: {left}"
+        _, stderr = run.communicate(timeout=60)
+        gone = time.monotonic()
+        while any(_alive(p, t) for p, t in kids.items()) and time.monotonic() < gone + GRACE_S:
+            time.sleep(0.1)
+        left = [(p, _cmdline(p)[:60]) for p, t in kids.items() if _alive(p, t)]
+        assert not left, f"processes outlived the run by {GRACE_S} s: {left}"
+        if sig != signal.SIGKILL:
+            assert run.returncode == 128 + sig, stderr
+            assert b"Traceback" not in stderr, stderr
     finally:
         if run.poll() is None:
             run.kill()
+        for p, t in descendants(run.pid).items():
+            if _alive(p, t):
+                os.kill(p, signal.SIGKILL)
+
+
+def _run_cmd(tmp_path: Path, *sets: str) -> list[str]:
+    cmd = [sys.executable, "-m", "roachevo", "run", str(ROOT / "examples" / "quickstart.yaml")]
+    cmd += ["--runs-dir", str(tmp_path), "--workers", "2", "--set", "evolution.generations=1000"]
+    return cmd + [arg for s in sets for arg in ("--set", s)]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGHUP])
+def test_process_workers_end_with_the_run(tmp_path: Path, sig: signal.Signals) -> None:
+    cmd = _run_cmd(tmp_path, "evaluation.backend=process")
+    _kill_mid_batch(cmd, b"spawn_main", 2, sig)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_a_private_ray_instance_ends_with_the_run(tmp_path: Path, sig: signal.Signals) -> None:
+    pytest.importorskip("ray")
+    cmd = _run_cmd(tmp_path, "evaluation.backend=ray", "evaluation.address=null")
+    _kill_mid_batch(cmd, b"ray::_Worker", 2, sig)

@@ -202,7 +202,16 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(
     assert run_rows(run_dir) == run_rows(reference)
 
 
-def test_ctrl_c_stops_cleanly_and_says_how_to_resume(reference: Path, tmp_path: Path) -> None:
+SIGNALS = [(signal.SIGINT, 130, "Ctrl-C"), (signal.SIGTERM, 143, "SIGTERM")]
+SIGNALS.append((signal.SIGHUP, 129, "SIGHUP"))
+
+
+@pytest.mark.parametrize(("sig", "code", "cause"), SIGNALS, ids=[s[2] for s in SIGNALS])
+def test_ctrl_c_sigterm_and_sighup_stop_cleanly_and_say_how_to_resume(
+    reference: Path, tmp_path: Path, sig: signal.Signals, code: int, cause: str
+) -> None:
+    """What a batch scheduler sends (SIGTERM) and a closed terminal (SIGHUP) stop a run as
+    Ctrl-C does: last checkpoint kept, status interrupted, resume command, 128 + signal."""
     args = ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL]
     proc = subprocess.Popen(
         [sys.executable, "-m", "roachevo", *args],
@@ -216,16 +225,53 @@ def test_ctrl_c_stops_cleanly_and_says_how_to_resume(reference: Path, tmp_path: 
         if (run_dir / "checkpoint.pt").exists():
             break
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=120)
     if proc.returncode == 0:
         pytest.skip("the run finished before the interrupt arrived")
-    assert proc.returncode == 130, stderr
+    assert proc.returncode == code, stderr
+    assert f"interrupted ({cause}) after generation" in stderr
     assert f"roachevo resume {run_dir}" in stderr
     assert "Traceback" not in stderr
-    assert json.loads((run_dir / "manifest.json").read_text())["status"] == "interrupted"
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    assert manifest["status"] == "interrupted"
+    assert manifest["message"].startswith(f"interrupted ({cause})")
     assert run_cli("resume", str(run_dir)).exit_code == 0
     assert run_rows(run_dir) == run_rows(reference)
+
+
+def test_sigterm_of_run_seeds_resumes_the_interrupted_seed_and_skips_finished_ones(
+    tmp_path: Path,
+) -> None:
+    """SIGTERM while seed 1 of ``--seeds 0-2`` runs: exit 143; rerunning the command skips
+    seed 0, resumes seed 1 and runs seed 2, and every run equals an uninterrupted one."""
+    args = ["run", QUICK, "--seeds", "0-2", *SMALL]
+    ref = tmp_path / "ref"
+    assert run_cli(*args, "--runs-dir", str(ref)).exit_code == 0
+    runs = tmp_path / "runs"
+    cmd = [sys.executable, "-m", "roachevo", *args, "--runs-dir", str(runs)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    deadline = time.time() + 180
+    while time.time() < deadline and not (runs / "quickstart-s1" / "checkpoint.pt").exists():
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the study finished before the signal arrived")
+    assert proc.returncode == 143, stderr
+    assert "rerun the same command to continue the remaining seeds" in stderr
+    assert "Traceback" not in stderr
+    status = {
+        k: json.loads((runs / f"quickstart-s{k}" / "manifest.json").read_text())["status"]
+        for k in (0, 1)
+    }
+    assert status == {0: "finished", 1: "interrupted"}
+    assert not (runs / "quickstart-s2").exists()
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert f"{runs / 'quickstart-s0'}: already finished" in again.stderr
+    for k in (0, 1, 2):
+        assert run_rows(runs / f"quickstart-s{k}") == run_rows(ref / f"quickstart-s{k}")
 
 
 def test_a_second_process_on_the_same_run_is_refused(reference: Path, tmp_path: Path) -> None:

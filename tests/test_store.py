@@ -147,7 +147,7 @@ def test_broken_manifest_names_the_file(run: RunDir) -> None:
 
 
 def test_existing_run_is_refused_with_resume_hint(run: RunDir, loaded: LoadedSpec) -> None:
-    with pytest.raises(StoreError, match="roachevo resume r1"):
+    with pytest.raises(StoreError, match=f"roachevo resume {run.path}"):
         RunDir.create(run.path.parent, "r1", loaded, 7, [])
 
 

@@ -1,26 +1,21 @@
 """Evaluate in a local pool of worker processes (``spawn``, one scenario per worker).
 
-Workers start with ``OMP_NUM_THREADS=1``, ignore Ctrl-C (the main process handles it and shuts
-the pool down) and build the scenario once from the spec's JSON. Designs are sent in order and
-results gathered in order, so the outcome equals the serial backend's, bitwise.
-
-A worker never outlives the process that started it: a daemon thread polls the worker's parent
-every :data:`WATCH_INTERVAL_S` and ends the worker once it has been reparented (the main process
-was SIGKILLed or SIGTERMed without shutting the pool down). The multiprocessing resource
-tracker then exits by itself, its last client gone.
+The pool comes from :mod:`roachevo.backends.pool`: started when the backend is made, or
+earlier by the CLI, as soon as the spec is known. Workers start with ``OMP_NUM_THREADS=1``,
+ignore Ctrl-C and SIGHUP (the main process handles them and shuts the pool down) and build the
+scenario once from the spec's JSON. Designs are sent in order and results gathered in order,
+so the outcome equals the serial backend's, bitwise.
+A worker never outlives the process that started it (a watchdog on its parent, see
+:mod:`roachevo.backends.pool`).
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import os
-import signal
-import threading
-import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
+from roachevo.backends import pool
 from roachevo.backends.base import Backend
 from roachevo.design.record import Design
 from roachevo.sim.episode import EpisodeResult, Scenario, run_episode
@@ -29,21 +24,13 @@ from roachevo.spec.model import Spec
 
 _SCENARIO: Scenario | None = None
 MAX_RETRIES = 2
-WATCH_INTERVAL_S = 0.5  # how often a worker checks that its parent is still alive [s]
 
 
-def _init_worker(spec_json: str, parent: int) -> None:
+def init_worker(spec_json: str) -> None:
+    """Worker initializer, called by :func:`roachevo.backends.pool._boot` once the worker's
+    signals and parent watchdog are set: the scenario, built once from the spec's JSON."""
     global _SCENARIO
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     _SCENARIO = Scenario.from_spec(Spec.model_validate_json(spec_json))
-
-
-def _watch_parent(parent: int) -> None:
-    """End this worker as soon as ``parent`` is no longer its parent (it died)."""
-    while os.getppid() == parent:
-        time.sleep(WATCH_INTERVAL_S)
-    os._exit(1)
 
 
 def _work(design: Design, seed: int) -> EpisodeResult:
@@ -61,16 +48,11 @@ class ProcessBackend(Backend):
         super().__init__(spec, max(1, workers))
         self._spec_json = spec.model_dump_json()
         self._pool: ProcessPoolExecutor | None = None
+        self._executor()  # workers start now, while the caller prepares the run
 
     def _executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            os.environ.setdefault("OMP_NUM_THREADS", "1")
-            self._pool = ProcessPoolExecutor(
-                max_workers=self.workers,
-                mp_context=multiprocessing.get_context("spawn"),
-                initializer=_init_worker,
-                initargs=(self._spec_json, os.getpid()),
-            )
+            self._pool = pool.take(self._spec_json, self.workers)
         return self._pool
 
     def run_episodes(self, jobs: Sequence[EpisodeJob]) -> list[EpisodeResult]:

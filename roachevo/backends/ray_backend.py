@@ -3,8 +3,9 @@
 ``evaluation.address`` picks the cluster: ``auto`` (the running cluster started with
 ``ray start --head`` on this machine, or ``RAY_ADDRESS``), ``ray://host:port`` (Ray Client) or
 ``host:port``; ``null`` starts a private local Ray instance with ``workers`` CPUs for the run and
-shuts it down on :meth:`RayBackend.close`. A cluster this backend only connected to is never
-stopped, only disconnected from.
+shuts it down on :meth:`RayBackend.close`. None of that instance's processes outlives the run,
+however it ends (SIGKILL included): a :class:`~roachevo.backends.reaper.Reaper` ends them. A
+cluster this backend only connected to is never stopped, only disconnected from.
 
 Each actor (one CPU) builds the scenario once from the spec's JSON (about 1.7 kB, passed by value:
 Ray inlines it in the actor's creation task, so a restarted actor always has it; an object-store
@@ -24,15 +25,18 @@ import contextlib
 import logging
 import os
 import re
+import signal
 import socket
+import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import ray
 
 import roachevo
 from roachevo.backends.base import Backend
+from roachevo.backends.reaper import Reaper
 from roachevo.design.record import Design
 from roachevo.sim.episode import EpisodeResult, Scenario, run_episode
 from roachevo.sim.evaluate import EpisodeJob, slim
@@ -47,6 +51,7 @@ CONNECT_ATTEMPTS = 3
 IN_FLIGHT = 2  # evaluations queued per actor: hides the round trip behind the running one
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "MUJOCO_GL": "egl"}  # workers simulate, never render
 RAY_LOGGING = logging.ERROR  # Ray's INFO/WARNING start-up chatter stays off the terminal
+RAY_MARKER = "/ray/"  # in the command line of every process ray.init starts (its package path)
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 _EXCEPTION_LINE = re.compile(r"^[A-Za-z_][\w.]*(Error|Exception): ")
 
@@ -78,10 +83,13 @@ class RayBackend(Backend):
         address = spec.evaluation.address
         self._owns_connection = False
         self._actors: list[Any] = []
-        if not ray.is_initialized():  # else: reuse the caller's connection, leave it open
-            _connect(address, workers)
-            self._owns_connection = True
+        self._reaper: Reaper | None = None
         try:
+            if not ray.is_initialized():  # else: reuse the caller's connection, leave it open
+                if address is None:  # our own instance: none of its processes may outlive us
+                    self._reaper = Reaper(RAY_MARKER)
+                self._owns_connection = True
+                _connect(address, workers)
             if workers is None:
                 workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
             super().__init__(spec, max(1, workers))
@@ -167,10 +175,36 @@ class RayBackend(Backend):
             self._owns_connection = False
             if ray.is_initialized():
                 ray.shutdown()
+        if self._reaper is not None:  # ends what ray.shutdown left (its agents can linger)
+            self._reaper.close()
+            self._reaper = None
 
 
 def _connect(address: str | None, workers: int | None) -> None:
-    """``ray.init`` for ``address``: a new local instance when ``None``, else a cluster."""
+    """``ray.init`` for ``address``: a new local instance when ``None``, else a cluster; the
+    process's signal handlers are kept (Ray's driver installs its own for SIGTERM, which would
+    end the run without a checkpoint or a message: ``roachevo.runs.signals``)."""
+    with _signal_handlers_kept():
+        _init(address, workers)
+
+
+@contextlib.contextmanager
+def _signal_handlers_kept() -> Iterator[None]:
+    """Reinstall the Python signal handlers in place before the block (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    names = ("SIGINT", "SIGTERM", "SIGHUP")
+    kept = {s: signal.getsignal(s) for n in names if (s := getattr(signal, n, None)) is not None}
+    try:
+        yield
+    finally:
+        for signum, handler in kept.items():
+            if handler is not None:
+                signal.signal(signum, handler)
+
+
+def _init(address: str | None, workers: int | None) -> None:
     _notices_on_stderr()
     if address is None:
         ray.init(

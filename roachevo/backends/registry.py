@@ -2,18 +2,11 @@
 
 from __future__ import annotations
 
-import os
-
 from roachevo.backends.base import Backend
+from roachevo.backends.pool import default_workers
 from roachevo.spec.model import Spec
 
-
-def default_workers() -> int:
-    """Worker count when the spec says ``null``: the CPUs this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+__all__ = ["default_workers", "make_backend"]
 
 
 def make_backend(spec: Spec, workers: int | None = None) -> Backend:

@@ -59,9 +59,31 @@ app.command()(render_export_commands.export)
 
 
 def main() -> None:
-    """Console entry point: run the app, never show a traceback for an interrupt."""
+    """Console entry point: run the app; SIGTERM and SIGHUP stop it as Ctrl-C does
+    (``roachevo.runs.signals``), and an interrupt never shows a traceback."""
+    from roachevo.runs import signals
+
+    signals.install()
     try:
         app()
-    except KeyboardInterrupt:
-        err.print("interrupted", markup=False)
-        raise SystemExit(130) from None
+    except KeyboardInterrupt as exc:
+        err.print(f"interrupted ({signals.cause(exc)})", markup=False)
+        raise SystemExit(signals.exit_code(exc)) from None
+    except SystemExit as exc:  # typer turns an interrupt it catches into a silent exit 130
+        interrupt = _interrupt_behind(exc)
+        if interrupt is None:
+            raise
+        err.print(f"interrupted ({signals.cause(interrupt)})", markup=False)
+        raise SystemExit(signals.exit_code(interrupt)) from None
+
+
+def _interrupt_behind(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt (or Terminated) that caused ``exc``, if any."""
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return cause
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return None

@@ -57,6 +57,9 @@ def run(
         loaded = load_spec(spec_path, overrides=overrides)
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
+    from roachevo.backends.pool import prestart_for
+
+    prestart_for(loaded.spec, workers)  # the workers start while the run is prepared
     from roachevo.runs.runner import start_run
 
     print_warnings(loaded)
@@ -106,6 +109,9 @@ def _run_study(
         raise fail([str(exc)]) from None
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
+    from roachevo.backends.pool import prestart_for
+
+    prestart_for(studies[0].spec, workers)  # the workers start while the runs are prepared
     from roachevo.cli.progress import ProgressDisplay
     from roachevo.report.summary import run_summary
     from roachevo.runs.runner import start_study
@@ -128,7 +134,7 @@ def _run_study(
     if outcomes[-1].status == "interrupted":
         err.print(outcomes[-1].message, markup=False)
         err.print("rerun the same command to continue the remaining seeds", markup=False)
-        raise typer.Exit(130)
+        raise typer.Exit(outcomes[-1].exit_code)
     err.print(f"compare them with: roachevo compare '{target}/{base}-s*'", markup=False)
 
 
@@ -193,7 +199,7 @@ def _report(outcome: Any, json_: bool) -> None:
         _print_summary(summary)
     err.print(outcome.message, markup=False)
     if outcome.status == "interrupted":
-        raise typer.Exit(130)
+        raise typer.Exit(outcome.exit_code)
 
 
 def _print_summary(summary: dict[str, Any]) -> None:

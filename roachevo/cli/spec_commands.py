@@ -11,8 +11,8 @@ import typer
 from roachevo.cli.console import err, fail, print_json
 from roachevo.spec.errors import SpecError
 from roachevo.spec.loader import LoadedSpec, load_spec
-from roachevo.spec.schema import SCHEMA_ID, schema_text
-from roachevo.spec.starter import starter_yaml
+from roachevo.spec.schema import schema_text
+from roachevo.spec.starter import SCHEMA_BESIDE, starter_yaml
 
 SetOption = Annotated[
     list[str] | None,
@@ -99,16 +99,45 @@ def init(
     ),
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
 ) -> None:
-    """Write a commented starter spec showing every field and its default."""
+    """Write a commented starter spec showing every field and its default, and the spec's JSON
+    Schema beside it (roachevo-spec.schema.json, which the spec's editor modeline points at)."""
     if path.exists() and not force:
         raise fail([f"{path}: already exists; pass --force to overwrite it"])
     if path.is_dir():
         raise fail([f"{path}: is a directory; give a file name such as {path}/spec.yaml"])
-    text = starter_yaml(str(path), SCHEMA_ID)
+    if not path.parent.is_dir():
+        raise fail([f"{path}: cannot write: there is no directory {path.parent}"])
+    schema_path = path.with_name(SCHEMA_BESIDE)
+    if schema_path.resolve() == path.resolve():
+        raise fail([f"{path}: is the name of the schema file init writes; pick another name"])
+    schema_note = _write_schema(schema_path)
+    _write(path, starter_yaml(str(path)))
+    err.print(f"wrote {path}{schema_note}; check it with: roachevo validate {path}", markup=False)
+
+
+def _write_schema(path: Path) -> str:
+    """Write the schema to ``path`` and say what was done. The file is generated, so one that
+    differs (from another roachevo version, say) is replaced and an identical one is kept."""
+    text = schema_text()
+    if path.is_dir():
+        raise fail([f"{path}: is a directory; init writes the spec's schema there"])
+    try:
+        if path.read_text(encoding="utf-8") == text:
+            return f"; its schema {path} is up to date"
+        note = f"; replaced its schema {path}, which was out of date"
+    except FileNotFoundError:
+        note = f" and its schema {path}"
+    except (OSError, UnicodeDecodeError):
+        note = f"; replaced {path} with its schema"
+    _write(path, text)
+    return note
+
+
+def _write(path: Path, text: str) -> None:
+    """Write ``text`` atomically (a temporary file beside it, then a rename)."""
     try:
         tmp = path.with_name(f".{path.name}.tmp")
         tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, path)
     except OSError as exc:
         raise fail([f"{path}: cannot write: {exc.strerror}"]) from None
-    err.print(f"wrote {path}; check it with: roachevo validate {path}", markup=False)

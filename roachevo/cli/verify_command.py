@@ -35,9 +35,11 @@ def verify(
         result = verify_run(run_dir, episodes, top_k, workers)
     except StoreError as exc:
         raise fail([str(exc)]) from None
-    except KeyboardInterrupt:
-        err.print("interrupted; validation.json is unchanged", markup=False)
-        raise typer.Exit(130) from None
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM or SIGHUP
+        from roachevo.runs import signals
+
+        err.print(f"interrupted ({signals.cause(exc)}); validation.json is unchanged", markup=False)
+        raise typer.Exit(signals.exit_code(exc)) from None
     if json_:
         print_json(validation_summary(result))
         return

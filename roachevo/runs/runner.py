@@ -9,6 +9,7 @@ database equals an uninterrupted run's, row for row.
 
 from __future__ import annotations
 
+import shlex
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ from roachevo.evolve.events import (
 from roachevo.evolve.front_validation import front_candidates
 from roachevo.evolve.loop import Evolution
 from roachevo.evolve.validation import distinct_best, validate, validation_seeds
+from roachevo.runs import signals
 from roachevo.runs.reference import resolve_reference, resolve_references
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
@@ -174,11 +176,13 @@ class QuietDisplay:
 
 @dataclass(frozen=True)
 class Outcome:
-    """How a run ended."""
+    """How a run ended; ``exit_code`` is the process's exit status for it (0, or 128 + the
+    number of the signal that interrupted it: 130 Ctrl-C, 143 SIGTERM, 129 SIGHUP)."""
 
     run: RunDir
     status: str  # finished | interrupted | failed
     message: str
+    exit_code: int = 0
 
 
 def start_run(
@@ -313,27 +317,30 @@ def _drive(
     with run.database() as db:
         done = checkpoint[0] if checkpoint else 0
         db.delete_after(done - 1)
-        evolution = Evolution(spec, backend)
-        if checkpoint is not None:
-            evolution.restore(checkpoint[1])
         pareto = spec.objective if isinstance(spec.objective, ParetoObjective) else None
         writer = StoreWriter(run, db, spec.output.checkpoint_every, total, pareto)
         writer.saved_generation = done
-        evolution.bus.subscribe(writer)
-        evolution.bus.subscribe(display)
         run.update_manifest(status="running", generations_planned=total, message="")
         try:
+            evolution = Evolution(spec, backend)  # imports the optimiser (torch: seconds)
+            if checkpoint is not None:
+                evolution.restore(checkpoint[1])
+            evolution.bus.subscribe(writer)
+            evolution.bus.subscribe(display)
             with display:
                 evolution.run(total)
                 writer.flush()
                 if spec.validation.episodes > 0:
                     run_validation(run, db, spec, backend, bus=evolution.bus)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (runs/signals.py)
             writer.flush()
             g = writer.saved_generation
-            message = f"interrupted after generation {g}; resume with: roachevo resume {run.path}"
+            message = (
+                f"interrupted ({signals.cause(exc)}) after generation {g}; resume with: "
+                f"roachevo resume {shlex.quote(str(run.path))}"
+            )
             run.update_manifest(status="interrupted", message=message)
-            return Outcome(run, "interrupted", message)
+            return Outcome(run, "interrupted", message, signals.exit_code(exc))
         except Exception as exc:
             writer_message = f"{type(exc).__name__}: {exc}"
             try:

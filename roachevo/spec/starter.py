@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import textwrap
 import typing
+from pathlib import PurePosixPath
 from typing import Any
 
 from pydantic import BaseModel
 
 from roachevo.spec.base import IntRange, Range, union_members
 from roachevo.spec.model import Spec
+from roachevo.spec.schema import SCHEMA_FILE
 from roachevo.spec.yamlio import dump
+
+SCHEMA_BESIDE = PurePosixPath(SCHEMA_FILE).name
+"""The schema file ``roachevo init`` writes next to the spec; the spec's modeline names it by
+a path relative to the spec, which is how the YAML language server resolves it."""
 
 HEADER = """\
 # yaml-language-server: $schema={schema}
@@ -19,8 +25,9 @@ HEADER = """\
 """
 
 
-def starter_yaml(path: str, schema: str) -> str:
-    """The default spec as YAML with each field's description as a comment above it."""
+def starter_yaml(path: str, schema: str = f"./{SCHEMA_BESIDE}") -> str:
+    """The default spec as YAML with each field's description as a comment above it;
+    ``schema`` is what its ``yaml-language-server`` modeline points at."""
     lines = [HEADER.format(schema=schema, path=path).rstrip("\n")]
     _emit(Spec(name="my-experiment"), 0, lines)
     return "\n".join(lines) + "\n"

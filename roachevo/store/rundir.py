@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import re
+import shlex
 import shutil
 from pathlib import Path
 from typing import Any
@@ -290,8 +291,8 @@ def _refuse_existing(target: Path, name: str) -> None:
         raise StoreError(f"{target} is a symbolic link; a run directory must be a real one")
     if is_run_dir(target):
         raise StoreError(
-            f"{target} already holds a run; `roachevo resume {name}` continues it, "
-            "or choose another name"
+            f"{target} already holds a run; `roachevo resume {shlex.quote(str(target))}` "
+            "continues it, or choose another name"
         )
     if target.exists() and (not target.is_dir() or any(target.iterdir())):
         raise StoreError(f"{target} already exists and is not a run directory; choose another name")
