@@ -44,11 +44,16 @@ def _cmdline(pid: int) -> bytes:
         return b""
 
 
-def _kill_mid_batch(cmd: list[str], ready: bytes, count: int, sig: signal.Signals) -> None:
+def _kill_mid_batch(
+    cmd: list[str], ready: bytes, count: int, sig: signal.Signals, group: bool = False
+) -> None:
     """Start ``cmd``; once ``count`` descendants whose command line holds ``ready`` run (the
-    workers, busy with a batch), send ``sig``; assert every descendant ends within 3 s."""
+    workers, busy with a batch), send ``sig`` (to the whole process group if ``group``, as a
+    batch scheduler may); assert every descendant ends within 3 s."""
     env = {**os.environ, "RAY_AUTH_MODE": "disabled"}
-    run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    run = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, start_new_session=group
+    )
     try:
         deadline = time.monotonic() + 180
         kids: dict[int, int] = {}
@@ -60,7 +65,10 @@ def _kill_mid_batch(cmd: list[str], ready: bytes, count: int, sig: signal.Signal
         assert sum(ready in _cmdline(p) for p in kids) >= count, "the workers never started"
         time.sleep(1.0)  # mid-batch
         kids.update(descendants(run.pid))
-        os.kill(run.pid, sig)
+        if group:
+            os.killpg(run.pid, sig)
+        else:
+            os.kill(run.pid, sig)
         _, stderr = run.communicate(timeout=60)
         gone = time.monotonic()
         while any(_alive(p, t) for p, t in kids.items()) and time.monotonic() < gone + GRACE_S:
@@ -88,6 +96,14 @@ def _run_cmd(tmp_path: Path, *sets: str) -> list[str]:
 def test_process_workers_end_with_the_run(tmp_path: Path, sig: signal.Signals) -> None:
     cmd = _run_cmd(tmp_path, "evaluation.backend=process")
     _kill_mid_batch(cmd, b"spawn_main", 2, sig)
+
+
+def test_sigterm_to_the_whole_process_group_stops_the_run_cleanly(tmp_path: Path) -> None:
+    """The workers die of it too; the run still stops with its checkpoint and exit 143."""
+    cmd = _run_cmd(tmp_path, "evaluation.backend=process")
+    _kill_mid_batch(cmd, b"spawn_main", 2, signal.SIGTERM, group=True)
+    manifest = (tmp_path / "quickstart" / "manifest.json").read_text()
+    assert '"status": "interrupted"' in manifest
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])

@@ -325,3 +325,34 @@ def test_every_thesis_example_runs_with_every_optimiser(example: str, tmp_path: 
         assert result.exit_code == 0, (kind, result.stderr)
         summary = json.loads(result.stdout)
         assert summary["generations_done"] == 2 and summary["evaluations"] == 8, kind
+
+
+NO_TORCH = """
+import sys
+from roachevo.cli.app import app
+try:
+    app(sys.argv[1:])
+except SystemExit as exc:
+    assert exc.code in (0, None), exc.code
+print("torch" in sys.modules)
+"""
+
+
+def test_a_method_without_torch_runs_and_resumes_without_importing_it(tmp_path: Path) -> None:
+    """Hill climbing's checkpoints are JSON: neither run nor resume imports torch (about a
+    second and 150 MB), and the resumed run equals an uninterrupted one."""
+    hill = ["--set", "optimiser.kind=hill_climb", *SMALL[:2], *SMALL[6:]]
+    ref = tmp_path / "ref"
+    assert run_cli("run", QUICK, "--runs-dir", str(ref), *hill).exit_code == 0
+    runs = tmp_path / "runs"
+    short = [a.replace("generations=4", "generations=2") for a in hill]
+    for args in (
+        ["run", QUICK, "--runs-dir", str(runs), *short],
+        ["resume", str(runs / "quickstart"), "--generations", "4"],
+    ):
+        proc = subprocess.run(
+            [sys.executable, "-c", NO_TORCH, *args], capture_output=True, text=True, timeout=600
+        )
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.strip().splitlines()[-1] == "False", f"{args[0]} imported torch"
+    assert run_rows(runs / "quickstart") == run_rows(ref / "quickstart")

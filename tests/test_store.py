@@ -423,6 +423,51 @@ def test_checkpoint_round_trip(run: RunDir) -> None:
     assert got["best"] == state["best"]
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Equal values of identical types, recursively; nan equals nan and -0.0 is not 0.0."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, float):
+        return (math.isnan(a) and math.isnan(b)) or (
+            a == b and math.copysign(1, a) == math.copysign(1, b)
+        )
+    if isinstance(a, (np.ndarray, np.generic)):
+        return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, dict):
+        return list(a) == list(b) and all(_same(a[k], b[k]) for k in a)
+    return bool(a == b)
+
+
+def test_a_state_without_torch_is_stored_as_exact_json(run: RunDir) -> None:
+    """What the methods without torch checkpoint needs no torch to write or read, and comes
+    back with every type, bit and key order intact."""
+    state = {
+        "numpy_rng": np.random.default_rng(7).bit_generator.state,
+        "legacy_rng": np.random.RandomState(7).get_state(),
+        "floats": [math.nan, -0.0, math.inf, -math.inf, 0.1 + 0.2, 5e-324, 1.7976931348623157e308],
+        "ints": [2**80, -(2**70), 0, True, False, None],
+        "nested": (1, (2.5, "s"), [(), []], {}),
+        "keys": {3: "int key", (1, 2): "tuple key", "s": 1.0},
+        "tagged": {"__roachevo_tuple__": "a user key that looks like a tag"},
+        "arrays": [np.zeros((0, 2), np.int16), np.array([[1, 2]], dtype=">u4"), np.eye(3)],
+        "scalars": [np.float32(0.25), np.int64(-3), np.bool_(True), np.float64(math.nan)],
+    }
+    run.save_checkpoint(2, state)
+    payload = run.checkpoint_path.read_bytes()[ckpt.HEADER.size :]
+    assert payload[:1] == b"{"  # JSON, not a torch.save archive
+    loaded = run.load_checkpoint()
+    assert loaded is not None and loaded[0] == 2 and loaded[2] is None
+    assert _same(loaded[1], state)
+    bitgen = np.random.PCG64()
+    bitgen.state = loaded[1]["numpy_rng"]
+    assert np.random.Generator(bitgen).random() == np.random.default_rng(7).random()
+    run.save_checkpoint(3, {"t": torch.ones(2)})  # a tensor: torch.save, as before
+    assert run.checkpoint_path.read_bytes()[ckpt.HEADER.size : ckpt.HEADER.size + 2] == b"PK"
+    assert torch.equal(run.load_checkpoint()[1]["t"], torch.ones(2))
+
+
 def test_unsupported_state_is_refused_at_save(run: RunDir) -> None:
     with pytest.raises(TypeError, match="refuses"):
         run.save_checkpoint(0, {"gen": torch.Generator()})

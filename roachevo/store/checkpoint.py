@@ -5,8 +5,17 @@
     bytes 0-7    magic b"RCEVCKPT"
     bytes 8-15   payload length N, unsigned 64-bit big-endian
     bytes 16-47  SHA-256 of the payload
-    bytes 48-    payload (N bytes): torch.save of
-                 {"format_version": 1, "spec_hash": str, "generation": int, "state": ...}
+    bytes 48-    payload (N bytes): {"format_version": 1, "spec_hash": str, "generation": int,
+                 "state": ...} as torch.save writes it (a zip archive), or, when the state
+                 holds no torch object, as JSON (UTF-8, starting with ``{``)
+
+The JSON form keeps runs of the methods without torch (hill climbing, genetic, random search,
+CMA-ES, the Optuna samplers) from importing it just to checkpoint: about a second and 150 MB of
+the main process. It is exact: floats are written by ``repr`` (nan and infinities as JSON's
+``NaN``/``Infinity``, -0.0 kept), ints at any size, tuples as ``{"__roachevo_tuple__": [...]}``,
+dicts with keys other than strings as ``{"__roachevo_items__": [[key, value], ...]}`` and numpy
+values tagged as below with their bytes in base64. A state with anything else (a tensor, a
+``torch.Generator`` state, an ``OrderedDict``) is written with torch.save.
 
 The checksum lives inside the file it checks, so no kill can leave a checksum that disagrees
 with its file (no separate ``checkpoint.sha256``). ``state`` may hold JSON-compatible values
@@ -17,20 +26,23 @@ tensor}`` so that loading needs no numpy globals, and come back with dtype, shap
 exact. Saving checks that ``torch.load(weights_only=True)`` reads the payload back and raises
 ``TypeError`` naming what it refuses, so an unloadable checkpoint is never written.
 
-Saving: the new file is written to ``.checkpoint.pt.tmp`` and fsynced; the current checkpoint,
-if intact, is hard-linked (copied where links fail) onto ``checkpoint.prev.pt``; the temp file
-is ``os.replace``-d onto ``checkpoint.pt``; the directory is fsynced. A kill at any moment
-leaves at least one intact checkpoint. Loading verifies length and checksum before unpickling
-with ``weights_only=True`` from memory; a damaged current file falls back to the previous one
-with a warning. A wrong format_version or spec hash, or a payload needing disallowed globals,
-is an error without fallback: it is not damage, and the previous file would say the same.
+Either form loads the same state. Saving: the new file is written to ``.checkpoint.pt.tmp``
+and fsynced; the current checkpoint, if intact, is hard-linked (copied where links fail) onto
+``checkpoint.prev.pt``; the temp file is ``os.replace``-d onto ``checkpoint.pt``; the directory
+is fsynced. A kill at any moment leaves at least one intact checkpoint. Loading verifies length
+and checksum before parsing the JSON, or unpickling with ``weights_only=True`` from memory; a
+damaged current file falls back to the previous one with a warning. A wrong format_version or
+spec hash, or a payload needing disallowed globals, is an error without fallback: it is not
+damage, and the previous file would say the same.
 """
 
 from __future__ import annotations
 
+import base64
 import copy
 import hashlib
 import io
+import json
 import os
 import pickle
 import re
@@ -47,7 +59,60 @@ FORMAT_VERSION = 1
 MAGIC = b"RCEVCKPT"
 HEADER = struct.Struct(">8sQ32s")
 _ARRAY = "__roachevo_ndarray__"
+_TUPLE = "__roachevo_tuple__"
+_ITEMS = "__roachevo_items__"
+_TAGS = (_ARRAY, _TUPLE, _ITEMS)
 _KEYS = ("format_version", "spec_hash", "generation", "state")
+
+
+class _NeedsTorch(Exception):
+    """The state holds a value only torch.save can write."""
+
+
+def _json_value(value: Any) -> Any:
+    """``value`` as JSON-ready data, tagged where JSON alone would lose its type."""
+    if value is None or type(value) in (bool, int, float, str):
+        return value
+    if isinstance(value, (np.ndarray, np.generic)):
+        arr = np.asarray(value)
+        if arr.dtype.hasobject:
+            raise TypeError("cannot checkpoint a numpy array of Python objects")
+        data = base64.b64encode(np.ascontiguousarray(arr).tobytes()).decode("ascii")
+        descr = np.lib.format.dtype_to_descr(arr.dtype)
+        scalar = isinstance(value, np.generic)
+        return {_ARRAY: descr, "shape": list(arr.shape), "scalar": scalar, "data": data}
+    if type(value) is list:
+        return [_json_value(v) for v in value]
+    if type(value) is tuple:
+        return {_TUPLE: [_json_value(v) for v in value]}
+    if type(value) is dict:
+        if all(type(k) is str and k not in _TAGS for k in value):
+            return {k: _json_value(v) for k, v in value.items()}
+        return {_ITEMS: [[_json_value(k), _json_value(v)] for k, v in value.items()]}
+    raise _NeedsTorch(type(value).__name__)
+
+
+def _from_json(obj: dict[str, Any]) -> Any:
+    """``json.loads`` object hook: undo :func:`_json_value`'s tags."""
+    if _TUPLE in obj:
+        return tuple(obj[_TUPLE])
+    if _ITEMS in obj:
+        return {k: v for k, v in obj[_ITEMS]}
+    if _ARRAY in obj:
+        dtype = np.lib.format.descr_to_dtype(obj[_ARRAY])
+        raw = base64.b64decode(obj["data"])
+        arr = np.frombuffer(raw, dtype=dtype).reshape(obj["shape"]).copy()
+        return arr[()] if obj["scalar"] else arr
+    return obj
+
+
+def _json_payload(wrapper: dict[str, Any]) -> bytes | None:
+    """The JSON payload of ``wrapper``, or None if its state needs torch.save."""
+    try:
+        data = {k: _json_value(v) for k, v in wrapper.items()}
+    except _NeedsTorch:
+        return None
+    return json.dumps(data, separators=(",", ":"), allow_nan=True).encode("utf-8")
 
 
 class CheckpointDamaged(StoreError):
@@ -163,9 +228,12 @@ def save_checkpoint(
         "format_version": FORMAT_VERSION,
         "spec_hash": spec_hash,
         "generation": int(generation),
-        "state": encode_state(state),
+        "state": state,
     }
-    blob = pack(_serialize(wrapper))
+    payload = _json_payload(wrapper)
+    if payload is None:
+        payload = _serialize({**wrapper, "state": encode_state(state)})
+    blob = pack(payload)
     temp = path.with_name(f".{path.name}.tmp")
     try:
         write_fsync(temp, blob)
@@ -215,6 +283,11 @@ def read_checkpoint(path: Path, spec_hash: str) -> tuple[int, Any]:
 
 
 def _unpickle(path: Path, payload: bytes) -> Any:
+    if payload[:1] == b"{":
+        try:
+            return json.loads(payload.decode("utf-8"), object_hook=_from_json)
+        except (ValueError, TypeError, KeyError) as exc:
+            raise CheckpointDamaged(f"{path}: unreadable payload ({type(exc).__name__})") from None
     import torch
 
     try:
