@@ -8,9 +8,12 @@ simulator, so both start-ups run at the same time; the process backend then adop
 (:func:`take`) instead of spawning one at its first batch.
 
 The workers are ``spawn``-ed (never forked: the main process may hold threads and MuJoCo state)
-with ``OMP_NUM_THREADS=1``. Their initializer is :func:`roachevo.backends.process.init_worker`,
-imported in the worker only. Workers ignore Ctrl-C and SIGHUP, which reach the whole process
-group: the main process handles them and shuts the pool down.
+with ``OMP_NUM_THREADS=1`` and ``MUJOCO_GL=disable`` (they never render, and MuJoCo then skips
+importing its GL bindings: 0.12-0.15 s of each worker's 0.9 s of imports, measured once by hand
+with ``/usr/bin/time python -c "import roachevo.backends.process"``, three runs each). Their
+initializer is :func:`roachevo.backends.process.init_worker`, imported in the worker only.
+Workers ignore Ctrl-C and SIGHUP, which reach the whole process group: the main process handles
+them and shuts the pool down.
 
 A worker never outlives the process that started it: a daemon thread polls the worker's parent
 every :data:`WATCH_INTERVAL_S` and ends the worker once it has been reparented (the main process
@@ -49,6 +52,7 @@ def _boot(spec_json: str, parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C and a closed terminal reach the whole
     signal.signal(signal.SIGHUP, signal.SIG_IGN)  # process group: the main process stops the pool
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    os.environ["MUJOCO_GL"] = "disable"  # workers never render: MuJoCo skips its GL import
     process = importlib.import_module("roachevo.backends.process")
     process.init_worker(spec_json)
 
