@@ -4,14 +4,21 @@ For the standard leg on each ``--spec`` (the example's scenario; ``--substeps N`
 its physics steps per control step) it times, best of ``--repeats``, interleaved:
 
 - ``episode``: ``roachevo.sim.episode.run_episode``, everything included (the baseline);
-- ``compile``: building the model (``Scenario.build``: MJCF text, compilation, heightfield);
-- ``closed loop``: ``simulate``, the per-control-step loop, split into
+- ``compile``: building the model (``Scenario.build`` with the recorder sensors: MJCF text,
+  compilation, heightfield);
+- ``closed loop``: ``simulate``, the evaluator's per-control-step loop, split into
   ``physics`` (``mujoco.rollout`` replaying in C, from the same initial state, the exact hip
-  controls the loop applied: MuJoCo's ``mj_step`` alone, also per physics step),
+  controls the loop applied, on the evaluator's model: MuJoCo's ``mj_step`` alone, also per
+  physics step; the share of the recorder's sensors and history buffers in it, the same
+  rollout on the model without them subtracted, is printed below the table),
   ``initial state`` (``initial_state`` + ``reset_data``) and ``Python`` (the rest: torso pose,
   steering controller, gait, recording, stability checks; also per control step);
 - ``metrics``: the path-frame metrics of the recording (``episode_metrics``);
-- ``other``: the episode minus all of the above (objective, bookkeeping; noise).
+- ``other``: the episode minus all of the above (objective, bookkeeping; noise);
+- and, below the table for comparison, ``run_episode(..., reference=True)`` (the loop before:
+  one ``mj_step`` per physics substep read from Python, bitwise the same results) and its
+  Python per control step (its closed loop minus physics and initial state, on the model
+  without the recorder).
 
 Each part is printed as its share of the episode measured in the same run. Run from the
 repository root::
@@ -50,7 +57,8 @@ def study(name: str, repeats: int, substeps: int | None) -> None:
 
     sc = load_scenario(f"{name}.yaml", substeps)
     design = design_from_tip(sc.spec.robot.standard_tip)
-    walker = sc.build(design)
+    walker = sc.build(design, recorder=True)  # what run_episode builds
+    plain = sc.build(design)  # without the recorder: the reference loop's, the C floor's
     rec = simulate(sc, walker, 0)
     gait = walker.gait()
     controls = np.repeat([gait.step(float(u)) for u in rec.steer], walker.substeps, axis=0)
@@ -64,17 +72,21 @@ def study(name: str, repeats: int, substeps: int | None) -> None:
             )
         )
 
-    def physics() -> float:  # the rollout alone, from the episode's initial state
-        state = initial_state(walker, 0, (x0, y0), heading, scratch=data)
-        return _timed(rollout.rollout, walker.model, data, state, controls)
+    def physics(w) -> float:  # the rollout alone, from the episode's initial state
+        scratch = mujoco.MjData(w.model)
+        state = initial_state(w, 0, (x0, y0), heading, scratch=scratch)
+        return _timed(rollout.rollout, w.model, scratch, state, controls)
 
     jobs = {  # part -> a call that returns its time [s]
         "episode": lambda: _timed(run_episode, sc, design, 0),
-        "compile": lambda: _timed(sc.build, design),
+        "compile": lambda: _timed(sc.build, design, False, True),
         "closed loop": lambda: _timed(simulate, sc, walker, 0),
         "initial state": start,
-        "physics": physics,
+        "physics": lambda: physics(plain),
+        "physics + recorder": lambda: physics(walker),
         "metrics": lambda: _timed(episode_metrics, sc, walker, rec),
+        "reference": lambda: _timed(run_episode, sc, design, 0, False, True),
+        "reference loop": lambda: _timed(simulate, sc, plain, 0),
     }
     for job in jobs.values():  # first calls pay one-off costs
         job()
@@ -82,28 +94,38 @@ def study(name: str, repeats: int, substeps: int | None) -> None:
     for _ in range(repeats):  # interleaved, so drift hits every part alike
         for part, job in jobs.items():
             best[part] = min(best[part], job())
-    python = best["closed loop"] - best["physics"] - best["initial state"]
+    python = best["closed loop"] - best["physics + recorder"] - best["initial state"]
+    reference_python = best["reference loop"] - best["physics"] - best["initial state"]
     rows = {
         "compile": best["compile"],
         "closed loop": best["closed loop"],
-        "  physics": best["physics"],
+        "  physics": best["physics + recorder"],
         "  initial state": best["initial state"],
         "  Python": python,
         "metrics": best["metrics"],
         "other": best["episode"] - best["compile"] - best["closed loop"] - best["metrics"],
     }
     episode = best["episode"]
+    steps, physics_steps = sc.steps, sc.steps * sc.substeps
     print(
         f"\n{name}, physics step {sc.physics_timestep * 1e3:g} ms x {sc.substeps}, "
-        f"{sc.steps} control steps: episode {episode * 1e3:.1f} ms (best of {repeats})"
+        f"{steps} control steps: episode {episode * 1e3:.1f} ms (best of {repeats})"
     )
     for part, seconds in rows.items():
         per = ""
         if part == "  physics":
-            per = f"{seconds / (sc.steps * sc.substeps) * 1e6:6.1f} us per physics step"
+            per = f"{seconds / physics_steps * 1e6:6.1f} us per physics step"
         elif part == "  Python":
-            per = f"{seconds / sc.steps * 1e6:6.1f} us per control step"
+            per = f"{seconds / steps * 1e6:6.1f} us per control step"
         print(f"  {part:16} {seconds * 1e3:>7.2f} ms {seconds / episode:>6.1%}  {per}")
+    recorder = best["physics + recorder"] - best["physics"]
+    print(
+        f"  of the physics, the recorder's sensors and history buffers: {recorder * 1e3:.2f} ms "
+        f"({recorder / physics_steps * 1e6:.2f} us per physics step)\n"
+        f"  reference loop (run_episode(..., reference=True)): {best['reference'] * 1e3:.1f} ms "
+        f"per episode, {best['reference'] / episode:.2f}x this one's time; its Python "
+        f"{reference_python / steps * 1e6:.1f} us per control step"
+    )
 
 
 def main() -> int:

@@ -7,11 +7,18 @@ compilation included everywhere):
 - ``c_floor``: ``mujoco.rollout`` replaying, in C, the exact hip controls roachevo's evaluator
   applied (recorded first, outside the timing): the physics alone, the ceiling;
 - ``dm_control``: a plain ``dm_control`` ``env.step`` loop with the Python steering controller;
-- ``roachevo``: ``roachevo.sim.evaluate.evaluate_design`` (closed loop, metrics included).
+- ``roachevo``: ``roachevo.sim.episode.run_episode`` (closed loop, metrics included), the
+  evaluator's fast loop (one ``mj_step`` call per control step, the substeps read from sensor
+  history buffers);
+- ``reference``: the same with ``reference=True``: the loop before it (one ``mj_step`` per
+  physics substep, each read from Python), bitwise the same results; it shares the gait and
+  the controllers (rewritten for speed at the same time), so it is faster than the evaluator
+  was before them.
 
-It prints the rates, the ratios roachevo / C floor (goal >= 0.7) and roachevo / dm-control
-(goal >= 3), and the ceiling of the latter: C floor / dm-control, the ratio an evaluator with
-no Python at all in its loop would reach on the same physics. ``--substeps N`` overrides the
+It prints the rates, the ratios roachevo / C floor (goal >= 0.7; the issue's [9/10] goal 0.9)
+and roachevo / dm-control (goal >= 3), the ceiling of the latter: C floor / dm-control, the
+ratio an evaluator with no Python at all in its loop would reach on the same physics, and the
+reference loop's ratio to the C floor, measured in the same run. ``--substeps N`` overrides the
 examples' physics steps per 3 ms control step (default: the spec's, 3 x 1 ms). Run from the
 repository root::
 
@@ -37,7 +44,7 @@ SCENARIOS = {
     "hills": "hilly-straight.yaml",
     "rough": "rough-straight.yaml",
 }
-METHODS = ("c_floor", "dm_control", "roachevo")
+METHODS = ("c_floor", "dm_control", "roachevo", "reference")
 SUBSTEPS_ENV = "ROACHEVO_BENCH_SUBSTEPS"  # passes --substeps to the spawned workers
 
 
@@ -76,10 +83,10 @@ def _designs(kind: str, n: int) -> list:
     return designs
 
 
-def _run_roachevo(kind: str, design, record: bool = False):
+def _run_roachevo(kind: str, design, record: bool = False, reference: bool = False):
     from roachevo.sim.episode import run_episode
 
-    result = run_episode(_scenario(kind), design, 0, keep_recording=record)
+    result = run_episode(_scenario(kind), design, 0, keep_recording=record, reference=reference)
     if record:
         return result.recording.steer if result.ok else None
     return result.objective
@@ -137,7 +144,7 @@ def _job(args: tuple) -> float:
         return _run_c_floor(kind, design, _controls(kind, n, index))
     if method == "dm_control":
         return _run_dm_control(kind, design)
-    return _run_roachevo(kind, design)
+    return _run_roachevo(kind, design, reference=method == "reference")
 
 
 def _prepare(n: int, barrier=None) -> None:
@@ -194,7 +201,8 @@ def main() -> int:
     )
     print(
         f"{'scenario':8} {'workers':>7} {'c_floor':>9} {'dm_control':>10} {'roachevo':>9} "
-        f"{'vs C floor':>10} {'vs dm_control':>13} {'ceiling':>8}   [episodes/s]"
+        f"{'vs C floor':>10} {'vs dm_control':>13} {'ceiling':>8} {'reference':>9} "
+        f"{'vs C floor':>10}   [episodes/s]"
     )
     _prepare(n)
     with start_pool(ctx, n) as pool:
@@ -208,7 +216,8 @@ def main() -> int:
                     f"{kind:8} {workers:>7} {rates['c_floor']:>9.1f} {rates['dm_control']:>10.1f} "
                     f"{rates['roachevo']:>9.1f} {rates['roachevo'] / rates['c_floor']:>10.2f}x "
                     f"{rates['roachevo'] / rates['dm_control']:>12.2f}x "
-                    f"{rates['c_floor'] / rates['dm_control']:>7.2f}x"
+                    f"{rates['c_floor'] / rates['dm_control']:>7.2f}x "
+                    f"{rates['reference']:>9.1f} {rates['reference'] / rates['c_floor']:>9.2f}x"
                 )
     return 0
 

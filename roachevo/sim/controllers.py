@@ -1,5 +1,10 @@
 """Path-following steering controllers (pure Python ``math`` on the per-step hot path).
 
+``steer`` is called once per control step of every episode, so it is written out in full
+(no helper calls: :func:`wrap_angle`, :func:`_clip` and :meth:`LineSensor.sense` are inlined,
+and so is a straight path's projection, see :func:`straight_line`: the same operations in the same
+order, hence bitwise the same commands).
+
 Both controllers map the body pose to a steering command ``u`` in ``[-max_steer, max_steer]``:
 ``u > 0`` turns left (the left tripod slows down, the right one speeds up, see
 ``roachevo.sim.walker.Gait``). ``u`` is a fraction of the gait speed, so the actuator limits are
@@ -19,7 +24,28 @@ import math
 import random
 from typing import Protocol
 
-from roachevo.sim.paths import Path
+from roachevo.sim.paths import Path, StraightPath
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_PROBES = ((0.3, -0.2), (-1.7, 2.9), (12.5, 0.01))  # points (m) to check a straight line on
+
+
+def straight_line(path: Path) -> tuple[float, float, float] | None:
+    """``(cos, sin, heading)`` of a :class:`~roachevo.sim.paths.StraightPath`, whose
+    projection (``s = x c + y s``, ``lateral = y c - x s``) and point (``(s c, s s)``) the
+    controllers (and the metrics, vectorised) then compute inline (a path method call and a
+    ``Projection`` cost more than the arithmetic), provided they give its own results on a few
+    probe points; None for any other path (and for a straight one that would not agree)."""
+    if type(path) is not StraightPath:
+        return None
+    heading = path.heading_rad
+    c, sn = math.cos(heading), math.sin(heading)
+    for x, y in _PROBES:
+        s = x * c + y * sn
+        if path.project(x, y) != (s, y * c - x * sn, heading) or path.point(s) != (s * c, s * sn):
+            return None
+    return c, sn, heading
 
 
 def wrap_angle(angle: float) -> float:
@@ -51,6 +77,7 @@ class PurePursuit:
         self.gain = gain
         self.max_steer = max_steer
         self._hint: float = 0.0
+        self._line = straight_line(path)
 
     def reset(self, seed: int) -> None:
         """Forget the projection hint (no randomness)."""
@@ -58,11 +85,19 @@ class PurePursuit:
 
     def steer(self, x: float, y: float, yaw: float) -> float:
         """Heading error to the look-ahead point [rad] times the gain, saturated."""
-        proj = self.path.project(x, y, self._hint)
-        self._hint = proj.s
-        tx, ty = self.path.point(proj.s + self.lookahead)
-        error = wrap_angle(math.atan2(ty - y, tx - x) - yaw)
-        return _clip(self.gain * error, self.max_steer)
+        line = self._line
+        if line is None:
+            path = self.path
+            s = self._hint = path.project(x, y, self._hint).s
+            tx, ty = path.point(s + self.lookahead)
+        else:  # StraightPath.project and .point
+            c, sn, _ = line
+            s = self._hint = x * c + y * sn
+            ahead = s + self.lookahead
+            tx, ty = ahead * c, ahead * sn
+        u = self.gain * ((math.atan2(ty - y, tx - x) - yaw + _PI) % _TWO_PI - _PI)
+        bound = self.max_steer
+        return bound if u > bound else -bound if u < -bound else u
 
 
 class LineSensor:
@@ -86,6 +121,7 @@ class LineSensor:
         self._rng = random.Random(0)
         self._hint: float = 0.0
         self._last_side = 0.0
+        self._line = straight_line(path)
 
     def reset(self, seed: int) -> None:
         """Reseed the sensor noise and forget what was seen."""
@@ -109,8 +145,23 @@ class LineSensor:
 
     def steer(self, x: float, y: float, yaw: float) -> float:
         """Steer towards the sensed line; full steer towards where it was last seen."""
-        offset = self.sense(x, y, yaw)
-        if offset is None:
+        ahead = self.window_ahead  # from here to `seen`: sense(), inlined
+        cx, cy = x + ahead * math.cos(yaw), y + ahead * math.sin(yaw)
+        line = self._line
+        if line is None:
+            self._hint, lateral, heading = self.path.project(cx, cy, self._hint)
+        else:  # StraightPath.project
+            c, sn, heading = line
+            self._hint, lateral = cx * c + cy * sn, cy * c - cx * sn
+        cos_rel = math.cos((heading - yaw + _PI) % _TWO_PI - _PI)
+        seen = False
+        if not cos_rel < 0.2:
+            offset = -lateral / cos_rel
+            if self.noise > 0.0:
+                offset += self._rng.gauss(0.0, self.noise)
+            seen = abs(offset) <= self.half_width
+        if not seen:
             return math.copysign(self.max_steer, self._last_side) if self._last_side else 0.0
         self._last_side = offset
-        return _clip(self.gain * offset, self.max_steer)
+        u, bound = self.gain * offset, self.max_steer
+        return bound if u > bound else -bound if u < -bound else u

@@ -6,14 +6,35 @@ the controller reseeded; nothing else carries over. Same inputs, same numbers, b
 any process and any order.
 
 The per-step loop runs in plain Python around ``mujoco.mj_step``: read the torso pose, ask the
-controller for a steering command, advance the gait, then take the ``substeps`` physics steps
-one at a time, recording ``qpos`` and the hip torques of every substep (Eq. 3.2 sums the work
-per substep) into preallocated arrays. The robot's centre of mass (Eq. 3.1) costs one row copy
-per control step: ``mj_step`` computes ``data.subtree_com`` in its forward pass *before* it
-integrates, so the value read after a control step's first substep is the CoM of the state
-after the previous control step (the last one is computed once at the end, with
-:func:`~roachevo.sim.walker.robot_com`). The path-frame metrics (Eqs. 3.1-3.3) are then
-computed from the recorded arrays in one vectorised pass.
+controller for a steering command, advance the gait, take the ``substeps`` physics steps and
+record ``qpos``, the hip angles and torques of every substep (Eq. 3.2 sums the work per
+substep) and the robot's centre of mass (Eq. 3.1) per control step. ``mj_step`` computes
+``data.subtree_com`` in its forward pass *before* it integrates, so the value of a control
+step's first substep is the CoM of the state after the previous control step (the last one is
+computed once at the end, with :func:`~roachevo.sim.walker.robot_com`). The path-frame metrics
+(Eqs. 3.1-3.3) are then computed from the recorded arrays in one vectorised pass.
+
+Two loops record the same numbers, bitwise:
+
+- the fast loop (``roachevo/sim/fast_loop.py``, what :func:`run_episode` runs) takes the
+  substeps in one ``mj_step(m, d, substeps)`` call. The model carries the recorder
+  (``recorder_xml``): sensors of the hip angles, hip torques and CoM whose MuJoCo history
+  buffers keep the values of the control step's ``substeps`` forward passes. Per control step
+  it copies ``qpos`` and the whole history buffer (two memoryview copies) and unpacks them
+  after the episode; the controls are packed with ``struct``, the stability check runs on
+  memoryviews. Sensors only read the state: the simulation is bitwise the same with and
+  without them.
+- the reference loop (``roachevo/sim/recording.py``, for a model without the recorder, and
+  for an episode in which MuJoCo warned: it resets the data, history included) takes the
+  substeps one ``mj_step`` at a time and copies ``qpos``, the torques and the CoM from
+  ``mjData``.
+
+Stepping several episodes together (one ``mujoco.rollout`` call per control step over their
+models) was measured and rejected: with one ``mjData`` for all of them, rollout cannot hand
+back each model's solver warm start (``qacc_warmstart``), and restarting the solver cold
+changes the trajectory (by ~1e-7 in ``qpos`` after 800 steps); with one call per episode the
+call costs more than the Python it saves. Vectorising the gait over episodes in numpy costs
+more than it saves (measured up to 16 episodes per worker).
 """
 
 from __future__ import annotations
@@ -28,10 +49,14 @@ import numpy as np
 
 from roachevo.design.record import Design
 from roachevo.sim import conditions as episode_conditions
+from roachevo.sim import fast_loop
 from roachevo.sim.arenas import TerrainParams
 from roachevo.sim.conditions import Start
+from roachevo.sim.controllers import straight_line
+from roachevo.sim.fast_loop import HAS_HISTORY, recorder_of, recorder_xml
 from roachevo.sim.metrics import EpisodeMetrics, NonFiniteMetricError, compute_metrics, objective
 from roachevo.sim.paths import Path
+from roachevo.sim.recording import Recording, closed_loop
 from roachevo.sim.scenario import (
     controller_from_spec,
     path_from_spec,
@@ -42,17 +67,13 @@ from roachevo.sim.walker import (
     RobotParams,
     WalkerModel,
     build_model,
-    check_state,
     initial_state,
     reset_data,
-    robot_com,
 )
 from roachevo.spec import world
 from roachevo.spec.conditions import Conditions
 from roachevo.spec.model import Spec
 from roachevo.spec.search import objective_terms
-
-CHECK_EVERY = 10  # control steps between stability checks (~5 us each)
 
 
 @dataclass(frozen=True)
@@ -99,26 +120,15 @@ class Scenario:
         """MuJoCo timestep [s] = control timestep / substeps."""
         return self.control_timestep / self.substeps
 
-    def build(self, design: Design, draw_path: bool = False) -> WalkerModel:
-        """Compile the walker with ``design`` in the arena (path markers only if drawn)."""
+    def build(self, design: Design, draw_path: bool = False, recorder: bool = False) -> WalkerModel:
+        """Compile the walker with ``design`` in the arena (path markers only if drawn; the
+        fast loop's recorder sensors only if ``recorder``: what the evaluator builds, where
+        MuJoCo has them)."""
         points = self.path.sample(0.02) if draw_path else None
+        sensors = recorder_xml(self.substeps) if recorder and HAS_HISTORY else ""
         return build_model(
-            self.robot, design, self.terrain, points, self.physics_timestep, self.substeps
+            self.robot, design, self.terrain, points, self.physics_timestep, self.substeps, sensors
         )
-
-
-@dataclass(frozen=True)
-class Recording:
-    """What one episode recorded, per control step t = 0..T (index 0 = initial state) or per
-    physics substep k = 0..nT (n substeps per control step; row n t = after control step t)."""
-
-    qpos: np.ndarray  # (T+1, nq) generalised positions; [:, :3] torso position [m]
-    com: np.ndarray  # (T+1, 3) the whole robot's centre of mass, world frame [m]
-    hip_angle: np.ndarray  # (nT+1, 6) unwrapped hip angles after substep k [rad]
-    hip_torque: np.ndarray  # (nT, 6) actuator torque applied during substep k [N m]
-    steer: np.ndarray  # (T,) steering command [-]
-    failure: str | None  # why the physics went wrong, or None
-    steps_done: int  # control steps simulated before stopping
 
 
 @dataclass(frozen=True)
@@ -163,68 +173,30 @@ def simulate(
     """Run one closed-loop episode from the walker's fully specified initial state.
 
     ``start`` (default: none of it) sets the start-pose noise, drawn from the episode seed's
-    start stream, and the gait's initial phase.
+    start stream, and the gait's initial phase. A walker built with the recorder
+    (``Scenario.build(..., recorder=True)``) is stepped by the fast loop, any other by the
+    reference loop: the same recording, bitwise (see the module docstring).
     """
     start = start or Start()
-    m = walker.model
-    data = mujoco.MjData(m)
-    reset_data(walker, data, start_state(scenario, walker, seed, start, data))
-    controller = controller_from_spec(scenario.controller, scenario.path)
-    controller.reset(seed)
-    gait = walker.gait()
-    gait.reset(start.gait_phase, start.gait_phase)
-    return _closed_loop(walker, data, scenario.steps, controller.steer, gait.step)
+    data = mujoco.MjData(walker.model)
+    state = start_state(scenario, walker, seed, start, data)
 
+    def begin() -> tuple[Callable[[float, float, float], float], Callable[[float], list[float]]]:
+        reset_data(walker, data, state)
+        controller = controller_from_spec(scenario.controller, scenario.path)
+        controller.reset(seed)
+        gait = walker.gait()
+        gait.reset(start.gait_phase, start.gait_phase)
+        return controller.steer, gait.stepper()
 
-def _closed_loop(
-    walker: WalkerModel,
-    data: mujoco.MjData,
-    steps: int,
-    steer: Callable[[float, float, float], float],
-    advance: Callable[[float], list[float]],
-) -> Recording:
-    """Step ``data`` for ``steps`` control steps of ``walker.substeps`` physics steps each,
-    steering from the torso pose, recording every substep (see the module docstring)."""
-    m, nsub = walker.model, walker.substeps
-    qpos_rec = np.empty((steps * nsub + 1, m.nq))  # per physics substep
-    torque_rec = np.zeros((steps * nsub, 6))
-    com_rec = np.empty((steps + 1, 3))
-    steer_rec = np.zeros(steps)
-    qpos_rec[0] = data.qpos
-    qpos, ctrl, force = data.qpos, data.ctrl, data.actuator_force
-    com = data.subtree_com[walker.torso_id]  # a view, computed by each mj_step before it moves
-    step, atan2 = mujoco.mj_step, math.atan2
-    failure, done, more = None, steps, range(1, nsub)
-    for t in range(steps):
-        x, y, _, qw, qx, qy, qz = qpos[:7].tolist()
-        u = steer(x, y, atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)))
-        ctrl[:] = advance(u)
-        k = t * nsub
-        step(m, data)
-        com_rec[t] = com  # the CoM of the state this step started from: after step t - 1
-        torque_rec[k] = force
-        qpos_rec[k + 1] = qpos
-        for j in more:
-            step(m, data)
-            torque_rec[k + j] = force
-            qpos_rec[k + j + 1] = qpos
-        steer_rec[t] = u
-        if t % CHECK_EVERY == CHECK_EVERY - 1 or t == steps - 1:
-            failure = check_state(m, data)
-            if failure is not None:
-                done = t + 1
-                break
-    com_rec[done] = robot_com(walker, data)  # the last state's: no next step computes it
-    n = done * nsub
-    return Recording(
-        qpos=qpos_rec[: n + 1 : nsub].copy(),
-        com=com_rec[: done + 1],
-        hip_angle=qpos_rec[: n + 1, list(walker.hip_qpos_adr)],
-        hip_torque=torque_rec[:n],
-        steer=steer_rec[:done],
-        failure=failure,
-        steps_done=done,
-    )
+    recorder = recorder_of(walker)
+    if recorder is not None:
+        rec = fast_loop.fast_loop(walker, data, scenario.steps, *begin(), recorder)
+        if rec is not None:
+            return rec
+        # MuJoCo warned (and reset the data, history buffers included): the episode again,
+        # from the start, in the reference loop, which records what it always recorded
+    return closed_loop(walker, data, scenario.steps, *begin())
 
 
 def measured_point(scenario: Scenario, rec: Recording) -> np.ndarray:
@@ -242,12 +214,18 @@ def episode_metrics(scenario: Scenario, walker: WalkerModel, rec: Recording) -> 
     scenario's point (CoM or torso origin), with the hip work summed per physics substep."""
     point = measured_point(scenario, rec)
     path = scenario.path
-    s = np.empty(len(point))
-    lateral = np.empty(len(point))
-    hint = 0.0
-    for i, (x, y) in enumerate(point[:, :2].tolist()):
-        proj = path.project(x, y, hint)
-        s[i], lateral[i], hint = proj.s, proj.lateral, proj.s
+    line = straight_line(path)
+    if line is not None:  # StraightPath.project on every point at once: the same IEEE operations
+        c, sn, _ = line
+        x, y = point[:, 0], point[:, 1]
+        s, lateral = x * c + y * sn, y * c - x * sn
+    else:
+        s = np.empty(len(point))
+        lateral = np.empty(len(point))
+        hint = 0.0
+        for i, (px, py) in enumerate(point[:, :2].tolist()):
+            proj = path.project(px, py, hint)
+            s[i], lateral[i], hint = proj.s, proj.lateral, proj.s
     height = point[:, 2] - walker.terrain.height_many(point[:, 0], point[:, 1])
     return compute_metrics(
         s, lateral, height, point, rec.hip_angle, rec.hip_torque, walker.total_mass
@@ -255,14 +233,20 @@ def episode_metrics(scenario: Scenario, walker: WalkerModel, rec: Recording) -> 
 
 
 def run_episode(
-    scenario: Scenario, design: Design, seed: int, keep_recording: bool = False
+    scenario: Scenario,
+    design: Design,
+    seed: int,
+    keep_recording: bool = False,
+    reference: bool = False,
 ) -> EpisodeResult:
     """Draw the episode's conditions from ``seed``, then compile, simulate and score it;
-    failures are reported, never scored."""
+    failures are reported, never scored. ``reference``: step with the reference loop (one
+    ``mj_step`` per physics substep, read from Python) instead of the fast one; the same
+    result, bitwise, only slower (for tests and benchmarks)."""
     start = time.perf_counter()
     values = episode_conditions.draw(scenario.conditions, seed)
     scenario, start_pose = episode_conditions.apply(scenario, values)
-    walker = scenario.build(design)
+    walker = scenario.build(design, recorder=not reference)
     rec = simulate(scenario, walker, seed, start_pose)
     metrics, failure = None, rec.failure
     if failure is None:

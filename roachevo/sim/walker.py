@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -114,7 +115,8 @@ class Gait:
 
     # fmt: off
     __slots__ = (
-        "_a", "_dr", "_dt_w", "_hi", "_k", "_kd", "_lead", "_lo", "_rs", "_sd", "left", "right",
+        "_a", "_dr", "_dt_w", "_hi", "_k", "_kd", "_lead", "_lo", "_rs", "_sd", "_step", "left",
+        "right",
     )
     # fmt: on
 
@@ -131,6 +133,7 @@ class Gait:
         self._sd = robot.clock_smoothing / TWO_PI
         self.left = 0.0
         self.right = 0.0
+        self._step = _stepper(self)
 
     def reset(self, left: float = 0.0, right: float = 0.0) -> None:
         """Set the left and right phases (rad); phase 0 = tripod A straight down."""
@@ -160,16 +163,51 @@ class Gait:
 
     def step(self, u: float = 0.0) -> list[float]:
         """Advance both phases by one control step with steering ``u``; return the targets."""
-        u = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
-        dl = self._dt_w * (1.0 - self._k * u)
-        dr = self._dt_w * (1.0 + self._k * u)
-        self.left += dl
-        self.right += dr
-        return self._legs(dl, dr)
+        return self._step(u)
+
+    def stepper(self) -> Callable[[float], list[float]]:
+        """:meth:`step` itself, without the method call: for a loop that calls it every step."""
+        return self._step
 
     def hip_angles(self) -> list[float]:
         """Clock angles (rad) at the current phases, without the velocity lead."""
         return self._legs(0.0, 0.0)
+
+
+def _stepper(gait: Gait) -> Callable[[float], list[float]]:
+    """``gait``'s step as a closure over its constants: :meth:`Gait._legs` and its four
+    :meth:`Gait._clock` calls written out with local names (the per-control-step hot path),
+    the same operations in the same order, so the same bits; the phases stay in ``gait``."""
+    rs, drs, a, lo, hi, kd, sd = gait._rs, gait._dr, gait._a, gait._lo, gait._hi, gait._kd, gait._sd
+    swing, dt_w, k, lead = rs + drs, gait._dt_w, gait._k, gait._lead
+    pi, floor, sin, cos = math.pi, math.floor, math.sin, math.cos
+
+    def clock(x: float, lead_rate: float) -> float:  # _clock(phase, dphase), x = phase + pi
+        wound = TWO_PI * floor(x / TWO_PI)
+        psi = x - wound - pi
+        p = -psi if psi < 0.0 else psi
+        if p <= lo:
+            theta, rate = rs * p, rs
+        elif p >= hi:
+            theta, rate = rs * p + drs * (p - a), swing
+        else:
+            y = p - lo
+            theta = rs * p + drs * (0.5 * y - sd * sin(kd * y))
+            rate = rs + drs * 0.5 * (1.0 - cos(kd * y))
+        return (-theta if psi < 0.0 else theta) + lead_rate * rate + wound
+
+    def step(u: float = 0.0) -> list[float]:
+        u = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
+        dl = dt_w * (1.0 - k * u)
+        dr = dt_w * (1.0 + k * u)
+        left = gait.left = gait.left + dl
+        right = gait.right = gait.right + dr
+        lead_l, lead_r = lead * dl, lead * dr
+        la, lb = clock(left + pi, lead_l), clock(left + pi + pi, lead_l)
+        ra, rb = clock(right + pi, lead_r), clock(right + pi + pi, lead_r)
+        return [la, rb, lb, ra, la, rb]  # LEGS order; tripod A = la, ra
+
+    return step
 
 
 @dataclass(frozen=True, eq=False)
@@ -268,11 +306,14 @@ def build_model(
     path_points: FloatArray | None = None,
     timestep: float = 0.001,
     substeps: int = 3,
+    sensors: str = "",
 ) -> WalkerModel:
     """Compile the walker in its arena; the heightfield is filled in after compiling.
 
     The model's ``robot`` is :func:`design_robot` (the design's gait values substituted), so
-    :meth:`WalkerModel.gait` walks the design's gait.
+    :meth:`WalkerModel.gait` walks the design's gait. ``sensors``: MJCF ``<sensor>`` elements
+    appended to the model (the fast loop's recorder, :func:`~roachevo.sim.fast_loop.recorder_xml`);
+    sensors only read the simulation, which stays bitwise the same.
     """
     if timestep <= 0.0 or substeps < 1:
         raise ValueError("timestep must be > 0 and substeps >= 1")
@@ -281,6 +322,8 @@ def build_model(
     build = legs_mjcf.leg_build(robot)
     grow = legs.growth(design, build)
     xml = model_xml(robot, design, ground, path_points, timestep, grow)
+    if sensors:
+        xml = xml.removesuffix("</mujoco>") + f"<sensor>{sensors}</sensor></mujoco>"
     model = mujoco.MjModel.from_xml_string(xml)
     arenas.fill_hfield(model, ground)
 
