@@ -101,14 +101,28 @@ def one_run(
     }
 
 
+def import_floor(module: str, repeats: int) -> float:
+    """Best wall time [s] of ``python -c "import MODULE"`` in a fresh process: what a worker
+    (``roachevo.backends.process``) or the CLI (``roachevo.cli.app``) pays before any work."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", f"import {module}"], check=True)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def startup(repeats: int) -> None:
-    """Time to the first finished evaluations, without torch and with it (best of N)."""
+    """Time to the first finished evaluations, without torch and with it (best of N), and,
+    measured in the same run, the import floors that bound it on this machine."""
     spec = ROOT / "examples" / "flat-straight.yaml"
     print(f"{'start-up (flat-straight, 2 workers)':38} {'first [s]':>9} {'goal [s]':>8}")
     for kind, goal in (("hill_climb", 1.0), ("reinforce", 2.5)):
         sets = ["evolution.generations=1", f"optimiser.kind={kind}", "validation.episodes=0"]
         best = min(one_run(spec, "process", 2, sets)["first"] for _ in range(repeats))
         print(f"{kind:38} {best:>9.2f} {goal:>8.1f}")
+    for module in ("roachevo.cli.app", "roachevo.backends.process", "torch"):
+        print(f"{'  floor: python -c import ' + module:38} {import_floor(module, repeats):>9.2f}")
 
 
 def _peak_kib() -> int:

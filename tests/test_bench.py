@@ -213,3 +213,18 @@ def test_codesign_bench_pairs_every_arm_on_the_same_held_out_episodes(tmp_path) 
     assert "| codesign - tips | pooled (2 pairs) |" in out
     reprinted = _bench("codesign.py", "--summary", str(out_file))
     assert reprinted.strip() in out
+
+
+def test_end_to_end_bench_replays_the_runs_own_episodes() -> None:
+    out = _bench("end_to_end.py", "--only", "flat", "--generations", "1", "--repeats", "1")
+    (row,) = [line.split() for line in out.splitlines() if line.startswith("flat")]
+    # scenario, episodes, run [s], C floor [s], ratio, first batch [s], peak MiB
+    assert int(row[1]) == 16 * 4 + 2  # one generation's search designs, the standard, the initial
+    run, floor, ratio, first = (
+        float(row[2]),
+        float(row[3]),
+        float(row[4].rstrip("x")),
+        float(row[5]),
+    )
+    assert 0 < floor < run and 0 < first < run
+    assert abs(ratio - floor / run) < 0.01
