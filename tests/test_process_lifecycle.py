@@ -45,11 +45,17 @@ def _cmdline(pid: int) -> bytes:
 
 
 def _kill_mid_batch(
-    cmd: list[str], ready: bytes, count: int, sig: signal.Signals, group: bool = False
+    cmd: list[str],
+    ready: bytes,
+    count: int,
+    sig: signal.Signals,
+    run_dir: Path,
+    group: bool = False,
 ) -> None:
     """Start ``cmd``; once ``count`` descendants whose command line holds ``ready`` run (the
-    workers, busy with a batch), send ``sig`` (to the whole process group if ``group``, as a
-    batch scheduler may); assert every descendant ends within 3 s."""
+    workers: they start before the run directory exists) and ``run_dir`` holds a run, wait a
+    second (mid-batch), send ``sig`` (to the whole process group if ``group``, as a batch
+    scheduler may); assert every descendant ends within 3 s."""
     env = {**os.environ, "RAY_AUTH_MODE": "disabled"}
     run = subprocess.Popen(
         cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, start_new_session=group
@@ -60,9 +66,10 @@ def _kill_mid_batch(
         while time.monotonic() < deadline:
             time.sleep(0.5)
             kids = descendants(run.pid)
-            if sum(ready in _cmdline(p) for p in kids) >= count:
+            started = (run_dir / "manifest.json").exists()
+            if started and sum(ready in _cmdline(p) for p in kids) >= count:
                 break
-        assert sum(ready in _cmdline(p) for p in kids) >= count, "the workers never started"
+        assert started and sum(ready in _cmdline(p) for p in kids) >= count, "never started"
         time.sleep(1.0)  # mid-batch
         kids.update(descendants(run.pid))
         if group:
@@ -95,13 +102,13 @@ def _run_cmd(tmp_path: Path, *sets: str) -> list[str]:
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGHUP])
 def test_process_workers_end_with_the_run(tmp_path: Path, sig: signal.Signals) -> None:
     cmd = _run_cmd(tmp_path, "evaluation.backend=process")
-    _kill_mid_batch(cmd, b"spawn_main", 2, sig)
+    _kill_mid_batch(cmd, b"spawn_main", 2, sig, tmp_path / "quickstart")
 
 
 def test_sigterm_to_the_whole_process_group_stops_the_run_cleanly(tmp_path: Path) -> None:
     """The workers die of it too; the run still stops with its checkpoint and exit 143."""
     cmd = _run_cmd(tmp_path, "evaluation.backend=process")
-    _kill_mid_batch(cmd, b"spawn_main", 2, signal.SIGTERM, group=True)
+    _kill_mid_batch(cmd, b"spawn_main", 2, signal.SIGTERM, tmp_path / "quickstart", group=True)
     manifest = (tmp_path / "quickstart" / "manifest.json").read_text()
     assert '"status": "interrupted"' in manifest
 
@@ -110,4 +117,4 @@ def test_sigterm_to_the_whole_process_group_stops_the_run_cleanly(tmp_path: Path
 def test_a_private_ray_instance_ends_with_the_run(tmp_path: Path, sig: signal.Signals) -> None:
     pytest.importorskip("ray")
     cmd = _run_cmd(tmp_path, "evaluation.backend=ray", "evaluation.address=null")
-    _kill_mid_batch(cmd, b"ray::_Worker", 2, sig)
+    _kill_mid_batch(cmd, b"ray::_Worker", 2, sig, tmp_path / "quickstart")

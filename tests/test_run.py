@@ -212,23 +212,27 @@ def test_ctrl_c_sigterm_and_sighup_stop_cleanly_and_say_how_to_resume(
 ) -> None:
     """What a batch scheduler sends (SIGTERM) and a closed terminal (SIGHUP) stop a run as
     Ctrl-C does: last checkpoint kept, status interrupted, resume command, 128 + signal."""
-    args = ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "roachevo", *args],
-        stderr=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    run_dir = tmp_path / "quickstart"
-    deadline = time.time() + 120
-    while time.time() < deadline:  # wait for the first finished generation
-        if (run_dir / "checkpoint.pt").exists():
+    for attempt in range(3):  # a fast machine may finish the small run before the signal
+        runs = tmp_path / f"attempt{attempt}"
+        args = ["run", QUICK, "--runs-dir", str(runs), *SMALL]
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "roachevo", *args],
+            stderr=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        run_dir = runs / "quickstart"
+        deadline = time.time() + 120
+        while time.time() < deadline:  # wait for the first finished generation
+            if (run_dir / "checkpoint.pt").exists():
+                break
+            time.sleep(0.005)
+        proc.send_signal(sig)
+        _, stderr = proc.communicate(timeout=120)
+        if proc.returncode != 0:
             break
-        time.sleep(0.05)
-    proc.send_signal(sig)
-    _, stderr = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the run finished before the interrupt arrived")
+    else:
+        pytest.skip("the run finished before the interrupt arrived, three times")
     assert proc.returncode == code, stderr
     assert f"interrupted ({cause}) after generation" in stderr
     assert f"roachevo resume {run_dir}" in stderr
