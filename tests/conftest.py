@@ -10,7 +10,8 @@ import pytest
 from roachevo.store import RunDir
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = sorted((ROOT / "examples").glob("*.yaml"))
+EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*.yaml") if not p.stem.startswith("study-"))
+STUDY_EXAMPLES = sorted((ROOT / "examples").glob("study-*.yaml"))
 
 
 def pytest_configure(config: pytest.Config) -> None:

@@ -41,6 +41,11 @@ class Backend(ABC):
     def run_episodes(self, jobs: Sequence[EpisodeJob]) -> list[EpisodeResult]:
         """Run each (design, seed) episode, slimmed; results in job order."""
 
+    def use(self, spec: Spec) -> bool:
+        """Evaluate ``spec``'s scenario from now on, keeping the workers (a study's runs
+        share one pool); ``False`` when this backend cannot, and the caller makes a new one."""
+        return False
+
     def close(self) -> None:  # noqa: B027 - an optional hook: backends without workers keep it
         """Release workers (idempotent)."""
 

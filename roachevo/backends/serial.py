@@ -19,6 +19,12 @@ class SerialBackend(Backend):
         super().__init__(spec, 1)
         self.scenario = Scenario.from_spec(spec)
 
+    def use(self, spec: Spec) -> bool:
+        """Switch to ``spec``'s scenario."""
+        if spec != self.spec:
+            self.spec, self.scenario = spec, Scenario.from_spec(spec)
+        return True
+
     def run_episodes(self, jobs: Sequence[EpisodeJob]) -> list[EpisodeResult]:
         """Run each episode in turn."""
         return [slim(run_episode(self.scenario, design, seed)) for design, seed in jobs]

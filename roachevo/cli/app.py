@@ -14,6 +14,7 @@ from roachevo.cli import (
     report_command,
     run_commands,
     spec_commands,
+    study_command,
     verify_command,
 )
 from roachevo.cli.console import err
@@ -54,6 +55,7 @@ app.command()(run_commands.show)
 app.command()(verify_command.verify)
 app.command()(report_command.report)
 app.command()(compare_command.compare)
+app.command()(study_command.study)
 app.command()(render_export_commands.render)
 app.command()(render_export_commands.export)
 

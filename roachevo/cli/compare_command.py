@@ -26,8 +26,9 @@ def compare(
         list[str],
         typer.Argument(
             metavar="RUN_A RUN_B [RUN ...]",
-            help="Run directories, directories of runs (one group of seeds each), or globs "
-            "such as 'runs/reinforce-*' (quoted; expanded by roachevo).",
+            help="Run directories, directories of runs (one group of seeds each), globs "
+            "such as 'runs/reinforce-*' (quoted; expanded by roachevo), or one study "
+            "directory (studies/NAME).",
             show_default=False,
         ),
     ],
@@ -42,7 +43,15 @@ def compare(
     json_: JsonOption = False,
 ) -> None:
     """Compare runs or groups of seeds: final results, Table 5.3 ranges, tests, curves, and
-    for pareto runs hypervolumes and fronts."""
+    for pareto runs hypervolumes and fronts. A study directory (studies/NAME) is compared
+    per scenario into its own report/ directory."""
+    from roachevo.cli.study_report_command import is_study_dir, write_study_report
+
+    if len(runs) == 1 and is_study_dir(Path(runs[0])):
+        data = write_study_report(Path(runs[0]), show=not json_)
+        if json_:
+            print_json(data)
+        return
     from roachevo.report.compare import CompareError, build_comparison
     from roachevo.store import StoreError
 

@@ -88,8 +88,17 @@ def _json(exc: SpecError) -> list[dict[str, Any]]:
     ]
 
 
-def schema() -> None:
-    """Print the JSON Schema of the spec (for editors and CI checks)."""
+def schema(
+    study: Annotated[
+        bool, typer.Option("--study", help="The study file's schema instead of the spec's.")
+    ] = False,
+) -> None:
+    """Print the JSON Schema of the spec, or of a study file (for editors and CI checks)."""
+    if study:
+        from roachevo.spec.study import study_schema_text
+
+        typer.echo(study_schema_text(), nl=False)
+        return
     typer.echo(schema_text(), nl=False)
 
 

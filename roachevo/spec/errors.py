@@ -184,6 +184,10 @@ def _model_at(
     siblings: list[type[BaseModel]] = []
     for part in loc:
         models = [m for m in current if isinstance(m, type) and issubclass(m, BaseModel)]
+        mappings = [typing.get_args(m)[1] for m in current if typing.get_origin(m) is dict]
+        if mappings and not models:  # a key of a {name: model} mapping
+            current = [m for arg in mappings for m in union_members(arg)]
+            continue
         if isinstance(part, int):
             lists = [typing.get_args(m)[0] for m in current if typing.get_origin(m) is list]
             current = [m for arg in lists for m in union_members(arg)]

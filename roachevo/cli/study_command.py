@@ -1,0 +1,173 @@
+"""``roachevo study``: every run of a study file on one worker pool, then its report."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from roachevo.cli.console import err, fail, print_json
+from roachevo.cli.run_commands import WorkersOption
+from roachevo.cli.spec_commands import JsonOption
+from roachevo.spec.errors import SpecError
+
+
+def study(
+    study_path: Annotated[
+        Path, typer.Argument(metavar="STUDY", help="The study file (see examples/study-*.yaml).")
+    ],
+    dry_run: Annotated[
+        bool,
+        typer.Option("--dry-run", help="List the runs and estimate their cost; run nothing."),
+    ] = False,
+    workers: WorkersOption = None,
+    json_: JsonOption = False,
+) -> None:
+    """Run a study: a grid of runs over base specs, one worker pool, finished runs skipped and
+    interrupted ones resumed; then its transfers and report (OUTPUT/NAME/report)."""
+    from roachevo.spec.study import load_study
+
+    try:
+        loaded = load_study(study_path)
+    except SpecError as exc:
+        raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
+    from roachevo.runs import study as studies
+    from roachevo.store import StoreError
+
+    try:
+        planned = studies.plan(loaded)
+    except StoreError as exc:
+        raise fail([str(exc)]) from None
+    problems = studies.conflicts(planned)
+    if problems:
+        raise fail([*problems, "rename the study, or move those runs away"])
+    if dry_run:
+        _dry_run(loaded, planned, workers, json_)
+        return
+    _run(loaded, planned, workers, json_)
+
+
+def _workers(loaded: Any, workers: int | None) -> int:
+    from roachevo.backends.pool import default_workers
+
+    spec = loaded.runs[0].loaded.spec
+    return workers or spec.evaluation.workers or default_workers()
+
+
+def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) -> None:
+    from rich.table import Table
+
+    from roachevo.runs import study as studies
+
+    n = _workers(loaded, workers)
+    bare = studies.measure_costs(loaded)
+    observed = studies.observed_costs(planned)
+    rows = [_plan_row(p, observed, bare, n) for p in planned]
+    total = studies.estimate(planned, observed, bare, n)
+    lower = any(p.remaining and p.run.scenario not in observed for p in planned)
+    data = {
+        "study": loaded.study.name,
+        "directory": str(studies.study_dir(loaded)),
+        "workers": n,
+        "runs": rows,
+        "episodes_to_run": sum(p.remaining for p in planned),
+        "estimate_s": round(total, 1),
+        "estimate_is_lower_bound": lower,
+        "bare_episode_s": {k: round(v, 5) for k, v in bare.items()},
+        "observed_episode_s": {k: round(v, 5) for k, v in observed.items()},
+        "transfers": [t.model_dump() for t in loaded.study.transfer],
+    }
+    if json_:
+        print_json(data)
+        return
+    table = Table(title=f"study {loaded.study.name}: {len(planned)} runs -> {data['directory']}")
+    for column in ("run", "scenario", "levels", "seed", "state", "episodes", "estimate [h]"):
+        table.add_column(column, justify="right" if column in ("seed", "episodes") else "left")
+    for row in rows:
+        table.add_row(
+            row["name"],
+            row["scenario"],
+            ", ".join(row["levels"].values()),
+            str(row["seed"]),
+            row["state"],
+            f"{row['episodes_to_run']:,}",
+            f"{row['estimate_s'] / 3600:.2f}",
+        )
+    err.print(table)
+    source = (
+        "lower bound: bare standard-leg episodes measured now, without the optimiser, "
+        "process hand-offs or validation overheads"
+        if lower
+        else "from this study's finished runs"
+    )
+    err.print(
+        f"{data['episodes_to_run']:,} episodes to run on {n} workers: about "
+        f"{total / 3600:.1f} h ({source}); bare episode cost [s]: "
+        + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in bare.items()),
+        markup=False,
+    )
+    for t in loaded.study.transfer:
+        err.print(f"then: final designs of {t.train} re-evaluated on {t.test}", markup=False)
+
+
+def _plan_row(p: Any, observed: dict[str, float], bare: dict[str, float], n: int) -> dict[str, Any]:
+    from roachevo.runs import study as studies
+
+    return {
+        "name": p.run.name,
+        "group": p.run.group,
+        "scenario": p.run.scenario,
+        "levels": dict(p.run.levels),
+        "optimiser": p.run.loaded.spec.optimiser.kind,
+        "seed": p.run.seed,
+        "state": p.state if p.state != "resume" else f"resume at gen {p.done}",
+        "episodes": p.episodes,
+        "episodes_to_run": p.remaining,
+        "estimate_s": round(studies.estimate([p], observed, bare, n), 1),
+        "path": str(p.path),
+    }
+
+
+def _run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) -> None:
+    from roachevo.backends.pool import prestart_for
+    from roachevo.cli.study_progress import StudyDisplay
+    from roachevo.runs import study as studies
+    from roachevo.store import StoreError
+
+    first = next((p for p in planned if p.state != "finished"), None)
+    if first is not None:
+        prestart_for(first.run.loaded.spec, workers)  # workers start while costs are measured
+    costs = studies.measure_costs(loaded) if first is not None else {}
+    display = StudyDisplay(loaded.study.name, costs, enabled=not json_)
+    try:
+        outcome = studies.run_study(loaded, workers, display, sys.argv)
+    except StoreError as exc:
+        raise fail([str(exc)]) from None
+    except SpecError as exc:
+        raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
+    finally:
+        display.close()
+    root = studies.study_dir(loaded)
+    if outcome.status != "finished":
+        last = outcome.outcomes[-1]
+        err.print(last.message, markup=False)
+        err.print(f"rerun to continue: roachevo study {study_path_text(loaded)}", markup=False)
+        raise typer.Exit(outcome.exit_code)
+    from roachevo.cli.study_report_command import write_study_report
+
+    data = write_study_report(root)
+    if json_:
+        print_json(data)
+    err.print(
+        f"study {loaded.study.name}: {len(outcome.outcomes)} runs finished; report in "
+        f"{root / 'report'} (again: roachevo compare {root})",
+        markup=False,
+    )
+
+
+def study_path_text(loaded: Any) -> str:
+    import shlex
+
+    return shlex.quote(loaded.source)

@@ -1,0 +1,380 @@
+"""``roachevo study``: the study file, its plan, one shared pool, crash safety, the report."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from roachevo.spec.errors import SpecError
+from roachevo.spec.loader import load_spec
+from roachevo.spec.study import STUDY_SCHEMA_FILE, load_study, parse_seeds, study_schema_text
+
+from .conftest import ROOT, STUDY_EXAMPLES, run_rows
+
+TINY = """\
+version: 1
+name: tiny
+output: {out}
+set: {{evolution.generations: 2, optimiser.population: 4, optimiser.iterations: 1,
+       episode.steps: 120, evaluation.workers: 2}}
+scenarios:
+  flat-straight: {{spec: {examples}/flat-straight.yaml}}
+  hilly-straight: {{spec: {examples}/hilly-straight.yaml}}
+  flat-curved: {{spec: {examples}/flat-curved.yaml}}
+grids:
+  - scenarios: [flat-straight, hilly-straight]
+    axes:
+      optimiser:
+        hill_climb: {{optimiser.kind: hill_climb}}
+        reinforce: {{optimiser.kind: reinforce}}
+    seeds: 0-1
+transfer:
+  - {{train: flat-straight, test: flat-curved}}
+"""
+RUNS = [
+    f"{scenario}-{method}-s{seed}"
+    for seed in (0, 1)
+    for scenario in ("flat-straight", "hilly-straight")
+    for method in ("hill_climb", "reinforce")
+]
+
+
+def _tiny(tmp: Path, name: str = "tiny.yaml", **changes: str) -> Path:
+    text = TINY.format(out=tmp / "studies", examples=ROOT / "examples")
+    for old, new in changes.items():
+        text = text.replace(old, new)
+    path = tmp / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "roachevo", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
+
+
+def _run_dirs(root: Path) -> dict[str, Path]:
+    return {p.name: p for p in sorted((root / "runs").glob("*/*")) if p.is_dir()}
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """An uninterrupted tiny study (2 scenarios x 2 optimisers x 2 seeds, 2 generations)."""
+    tmp = tmp_path_factory.mktemp("study")
+    result = _cli("study", str(_tiny(tmp)))
+    assert result.returncode == 0, result.stderr
+    return tmp / "studies" / "tiny"
+
+
+# -- the study file --------------------------------------------------------------------------
+
+
+def test_committed_study_schema_has_not_drifted() -> None:
+    committed = (ROOT / STUDY_SCHEMA_FILE).read_text(encoding="utf-8")
+    assert committed == study_schema_text(), (
+        "schemas/ is stale: run `roachevo schema --study > schemas/roachevo-study.schema.json`"
+    )
+
+
+@pytest.mark.parametrize("path", STUDY_EXAMPLES, ids=lambda p: p.stem)
+def test_study_example_is_valid_for_models_and_json_schema(path: Path) -> None:
+    text = path.read_text(encoding="utf-8")
+    assert text.startswith("# yaml-language-server: $schema=../schemas/roachevo-study.schema.json")
+    loaded = load_study(path)
+    schema = json.loads((ROOT / STUDY_SCHEMA_FILE).read_text(encoding="utf-8"))
+    jsonschema.Draft202012Validator(schema).validate(yaml.safe_load(text))
+    assert len({r.name for r in loaded.runs}) == len(loaded.runs)
+
+
+def test_report_study_is_the_reports_grid() -> None:
+    loaded = load_study(ROOT / "examples" / "study-report.yaml")
+    main = [r for r in loaded.runs if r.grid == 0]
+    assert len(main) == 4 * 3 * 5
+    assert {r.loaded.spec.optimiser.kind for r in main} == {
+        "reinforce",
+        "actor_critic",
+        "hill_climb",
+    }
+    assert {r.seed for r in main} == set(range(5))
+    for run in main:  # the thesis examples, only the optimiser kind, seed and name changed
+        kind = dict(run.levels)["optimiser"]
+        base = load_spec(
+            ROOT / "examples" / f"{run.scenario}.yaml",
+            overrides=[f"optimiser.kind={kind}", f"seed={run.seed}", f"name={run.name}"],
+        )
+        assert run.loaded.hash == base.hash
+        assert run.loaded.spec.evolution.generations == 50
+    eq33 = [r for r in loaded.runs if r.grid == 1]
+    assert len(eq33) == 5 and {r.scenario for r in eq33} == {"flat-straight"}
+    metrics = {t.metric for t in eq33[0].loaded.spec.objective.terms}
+    assert metrics == {"cost_of_transport", "normalized_deviation"}
+    assert eq33[0].loaded.spec.optimiser.kind == "actor_critic"
+    assert [r.seed for r in loaded.runs[:13]] == [0] * 13  # seed-major: a partial study is fair
+
+
+def test_bad_study_lists_every_problem_with_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        f"""version: 1
+name: bad
+scenarios:
+  flat: {{spec: {ROOT}/examples/flat-straight.yaml, sett: {{}}}}
+grids:
+  - scenarios: [flat]
+    axes: {{optimiser: {{hc: {{optimiser.kind: hill_climb}}}}}}
+    seed: 1
+""",
+        encoding="utf-8",
+    )
+    with pytest.raises(SpecError) as info:
+        load_study(path)
+    lines = [str(p) for p in info.value.problems]
+    assert lines == [
+        "scenarios.flat.sett (line 4, column 56): unknown key 'sett' (did you mean 'set'?)",
+        "grids.0.seeds (line 6, column 5): required field is missing",
+        "grids.0.seed (line 8, column 5): unknown key 'seed' (did you mean 'seeds'?)",
+    ]
+
+
+def test_bad_override_is_reported_at_the_study_line_that_set_it(tmp_path: Path) -> None:
+    path = _tiny(
+        tmp_path,
+        **{
+            "kind: hill_climb}": "kind: hill_climbing}",
+            "seeds: 0-1": "seeds: 0-1\n  - scenarios: [flat-straight]\n"
+            "    axes: {optimiser: {hill_climb: {}}}\n    seeds: 1",
+        },
+    )
+    result = _cli("study", str(path), "--dry-run")
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert any(
+        "grids.0.axes.optimiser.hill_climb.optimiser.kind (line 14, column 22)" in line
+        and "unknown kind 'hill_climbing' (did you mean 'hill_climb'?)" in line
+        for line in lines
+    ), lines
+    assert any("grids.1 (line" in line and "is also made by grids.0" in line for line in lines)
+    assert "Traceback" not in result.stderr
+
+
+def test_unknown_scenarios_are_all_reported(tmp_path: Path) -> None:
+    path = _tiny(
+        tmp_path,
+        **{"test: flat-curved": "test: flat-curvd", "[flat-straight, hilly": "[flat, hilly"},
+    )
+    with pytest.raises(SpecError) as info:
+        load_study(path)
+    text = info.value.report()
+    assert "grids.0.scenarios.0 (line 11, column 17): unknown scenario 'flat'" in text
+    assert (
+        "transfer.0.test (line 18, column 34): unknown scenario 'flat-curvd' "
+        "(did you mean 'flat-curved'?)" in text
+    )
+
+
+def test_parse_seeds() -> None:
+    assert parse_seeds("0-4") == [0, 1, 2, 3, 4]
+    assert parse_seeds("1-3,9") == [1, 2, 3, 9]
+    for bad in ("0-x", "3-1", "1,1"):
+        with pytest.raises(ValueError):
+            parse_seeds(bad)
+
+
+# -- dry run ----------------------------------------------------------------------------------
+
+
+def test_dry_run_lists_every_run_and_runs_nothing(tmp_path: Path) -> None:
+    result = _cli("study", str(_tiny(tmp_path)), "--dry-run", "--json")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert [r["name"] for r in data["runs"]] == RUNS
+    assert {r["optimiser"] for r in data["runs"]} == {"hill_climb", "reinforce"}
+    # per run: 2 generations x (4 designs + the standard) + the initial, then validation of
+    # at most top_k = 5 designs and the standard on 1 episode (nothing varies)
+    assert all(r["episodes"] == 2 * 5 + 1 + 6 for r in data["runs"])
+    assert data["episodes_to_run"] == 8 * 17
+    assert data["estimate_s"] > 0 and data["estimate_is_lower_bound"]
+    assert set(data["bare_episode_s"]) == {"flat-straight", "hilly-straight"}
+    assert not (tmp_path / "studies").exists()
+
+
+# -- running ----------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_study_runs_every_grid_point_into_its_group(finished: Path) -> None:
+    runs = _run_dirs(finished)
+    assert sorted(runs) == sorted(RUNS)
+    for name, path in runs.items():
+        manifest = json.loads((path / "manifest.json").read_text())
+        assert manifest["status"] == "finished"
+        assert path.parent.name == name.rsplit("-s", 1)[0]
+        spec = load_spec(path / "spec.yaml").spec
+        assert spec.optimiser.kind == name.split("-")[2]
+        assert spec.seed == int(name.rsplit("-s", 1)[1])
+        from roachevo.runs.study import episode_count
+        from roachevo.store import RunDir
+
+        with RunDir.open(path).database(readonly=True) as db:
+            planned = len(db.evaluations()) * spec.evaluation.episodes
+        validation = json.loads((path / "validation.json").read_text())
+        assert planned + validation["evaluated_episodes"] <= episode_count(spec)
+        assert planned == episode_count(spec) - 6  # 5 + 1 validated at most; dedup may cut
+    status = json.loads((finished / "study.json").read_text())
+    assert status["format"] == "roachevo-study/1" and len(status["runs"]) == 8
+    assert status["wall_time_s"] > 0
+    assert (finished / "study.yaml").read_text().startswith("version: 1")
+
+
+@pytest.mark.slow
+def test_a_study_run_equals_the_same_spec_run_alone(finished: Path, tmp_path: Path) -> None:
+    """The shared pool switches scenario between runs without changing a single number."""
+    for name in ("hilly-straight-reinforce-s1", "flat-straight-hill_climb-s0"):
+        path = _run_dirs(finished)[name]
+        result = _cli("run", str(path / "spec.yaml"), "--runs-dir", str(tmp_path), "--workers", "1")
+        assert result.returncode == 0, result.stderr
+        assert run_rows(tmp_path / name) == run_rows(path)
+
+
+@pytest.mark.slow
+def test_transfer_re_evaluates_every_final_design_beside_the_standard(finished: Path) -> None:
+    data = json.loads((finished / "transfer.json").read_text())
+    assert data["format"] == "roachevo-transfer/1"
+    groups = {t["group"]: t for t in data["transfers"]}
+    assert set(groups) == {"flat-straight-hill_climb", "flat-straight-reinforce"}
+    for entry in groups.values():
+        assert entry["train"] == "flat-straight" and entry["test"] == "flat-curved"
+        assert [r["seed"] for r in entry["runs"]] == [0, 1]
+        assert entry["standard"]["objective"] > 0
+        for row in entry["runs"]:
+            assert row["minus_standard"] == pytest.approx(
+                row["objective"] - entry["standard"]["objective"]
+            )
+    # the standard leg on the curved path, as `roachevo evaluate` measures it alone
+    spec = load_spec(ROOT / "examples" / "flat-curved.yaml", overrides=["episode.steps=120"]).spec
+    from roachevo.design.genome import design_from_tip
+    from roachevo.sim.episode import Scenario
+    from roachevo.sim.evaluate import evaluate
+
+    (alone,) = evaluate([design_from_tip(spec.robot.standard_tip)], Scenario.from_spec(spec), [[0]])
+    assert groups["flat-straight-reinforce"]["standard"]["objective"] == pytest.approx(
+        alone.objective, rel=1e-12
+    )
+
+
+@pytest.mark.slow
+def test_compare_a_study_directory_writes_the_report_per_scenario(finished: Path) -> None:
+    result = _cli("compare", str(finished), "--json")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert set(data["scenarios"]) == {"flat-straight", "hilly-straight"}
+    for scenario, entry in data["scenarios"].items():
+        assert [g["label"] for g in entry["groups"]] == [
+            f"{scenario}-hill_climb",
+            f"{scenario}-reinforce",
+        ]
+        assert all(g["seeds"] == 2 for g in entry["groups"])
+        assert (finished / "report" / scenario / "learning_curves.png").stat().st_size > 10_000
+        assert (finished / "report" / scenario / "comparison.json").is_file()
+    assert len(data["transfer"]) == 2
+    shown = _cli("compare", str(finished))
+    assert "Transfer" in shown.stderr and "flat-straight-reinforce" in shown.stderr
+
+
+@pytest.mark.slow
+def test_rerunning_a_finished_study_runs_nothing(finished: Path, tmp_path: Path) -> None:
+    before = {n: run_rows(p) for n, p in _run_dirs(finished).items()}
+    source = finished / "study.yaml"
+    copy = tmp_path / "again.yaml"
+    copy.write_text(source.read_text())
+    result = _cli("study", str(copy), "--dry-run", "--json")
+    assert {r["state"] for r in json.loads(result.stdout)["runs"]} == {"finished"}
+    result = _cli("study", str(copy))
+    assert result.returncode == 0, result.stderr
+    assert {n: run_rows(p) for n, p in _run_dirs(finished).items()} == before
+
+
+@pytest.mark.slow
+def test_a_changed_study_is_refused_before_anything_runs(finished: Path, tmp_path: Path) -> None:
+    text = (finished / "study.yaml").read_text().replace("episode.steps: 120", "episode.steps: 90")
+    changed = tmp_path / "changed.yaml"
+    changed.write_text(text)
+    result = _cli("study", str(changed))
+    assert result.returncode == 2
+    assert "its stored spec differs from the study's (the study file changed)" in result.stderr
+    assert "rename the study, or move those runs away" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def _kill_after(cmd: list[str], ready, sig: int) -> subprocess.CompletedProcess[str]:
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None and not ready():
+        time.sleep(0.01)
+    if proc.poll() is None:  # SIGKILL: the whole group, workers too, as a batch system does
+        if sig == signal.SIGKILL:
+            os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+def _has_checkpoint(root: Path, run: str) -> bool:
+    group = run.rsplit("-s", 1)[0]
+    return (root / "runs" / group / run / "checkpoint.pt").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
+def test_study_stopped_mid_run_and_rerun_equals_an_uninterrupted_one(
+    finished: Path, tmp_path: Path, sig: int
+) -> None:
+    path = _tiny(tmp_path)
+    root = tmp_path / "studies" / "tiny"
+    cmd = [sys.executable, "-m", "roachevo", "study", str(path)]
+    stopped = _kill_after(cmd, lambda: _has_checkpoint(root, RUNS[4]), sig)
+    if stopped.returncode == 0:
+        pytest.skip("the study finished before the signal arrived")
+    if sig == signal.SIGTERM:
+        assert stopped.returncode == 143, stderr_tail(stopped)
+        assert "rerun to continue: roachevo study" in stopped.stderr
+        assert "Traceback" not in stopped.stderr
+    states = {
+        n: json.loads((p / "manifest.json").read_text())["status"]
+        for n, p in _run_dirs(root).items()
+    }
+    assert 0 < sum(s == "finished" for s in states.values()) < len(RUNS)
+    assert not (root / "transfer.json").exists()
+    plan = json.loads(_cli("study", str(path), "--dry-run", "--json").stdout)
+    assert "finished" in {r["state"] for r in plan["runs"]}
+    rerun = _cli("study", str(path))
+    assert rerun.returncode == 0, rerun.stderr
+    assert {n: run_rows(p) for n, p in _run_dirs(root).items()} == {
+        n: run_rows(p) for n, p in _run_dirs(finished).items()
+    }
+    assert json.loads((root / "transfer.json").read_text()) == json.loads(
+        (finished / "transfer.json").read_text()
+    )
+    sessions = json.loads((root / "study.json").read_text())["sessions"]
+    assert len(sessions) >= 1 and sessions[-1]["status"] == "finished"
+
+
+def stderr_tail(result: subprocess.CompletedProcess[str]) -> str:
+    return result.stderr[-2000:]
