@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from roachevo.cli.app import app
-from roachevo.cli.run_commands import parse_seeds
+from roachevo.spec.study import parse_seeds
 from roachevo.design.gene_table import REPORT_GENES
 from roachevo.report import figures
 from roachevo.store import RunDir

@@ -12,6 +12,7 @@ from roachevo.cli.console import err, fail, print_json
 from roachevo.cli.spec_commands import JsonOption, SetOption, print_warnings
 from roachevo.spec.errors import SpecError
 from roachevo.spec.loader import load_spec
+from roachevo.spec.study import parse_seeds
 
 WorkersOption = Annotated[
     int | None,
@@ -72,24 +73,6 @@ def run(
     _report(outcome, json_)
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``0-4`` -> [0, 1, 2, 3, 4]; ``0,3,7`` and ``1-3,9`` too; raises ValueError."""
-    out: list[int] = []
-    for part in text.replace(" ", "").split(","):
-        lo, dash, hi = part.partition("-")
-        if not lo.isdigit() or (dash and not hi.isdigit()):
-            raise ValueError(f"--seeds {text!r}: expected a list like 0-4 or 0,3,7")
-        first, last = int(lo), int(hi) if dash else int(lo)
-        if last < first:
-            raise ValueError(f"--seeds {text!r}: {part} is an empty range")
-        out.extend(range(first, last + 1))
-    if len(set(out)) != len(out):
-        raise ValueError(f"--seeds {text!r}: a seed is repeated")
-    if len(out) > 1000:
-        raise ValueError(f"--seeds {text!r}: at most 1000 seeds")
-    return out
-
-
 def _run_study(
     spec_path: Path,
     overrides: list[str],
@@ -99,7 +82,7 @@ def _run_study(
     json_: bool,
 ) -> None:
     try:
-        seeds = parse_seeds(seeds_text)
+        seeds = parse_seeds(seeds_text, "--seeds")
         base = load_spec(spec_path, overrides=overrides).spec.name
         studies = [
             load_spec(spec_path, overrides=[*overrides, f"seed={k}", f"name={base}-s{k}"])

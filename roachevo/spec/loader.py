@@ -116,6 +116,16 @@ def read_text(path: str | FsPath) -> str:
         raise SpecError(str(p), [SpecProblem("(file)", message)]) from None
 
 
+def parse_document(text: str, source: str) -> Document:
+    """Safe YAML with the line of every key; a YAML problem as a :class:`SpecError`."""
+    try:
+        return parse(text)
+    except YamlProblem as exc:
+        raise SpecError(
+            source, [SpecProblem("(yaml)", exc.message, exc.line, exc.column)]
+        ) from None
+
+
 def load_spec(path: str | FsPath, *, overrides: list[str] | None = None) -> LoadedSpec:
     """Read, override and validate a spec file; raise :class:`SpecError` listing every problem."""
     return load_text(read_text(path), str(path), overrides=overrides)
@@ -125,12 +135,7 @@ def load_text(
     text: str, source: str = "<text>", *, overrides: list[str] | None = None
 ) -> LoadedSpec:
     """Validate spec text (see :func:`load_spec`)."""
-    try:
-        doc = parse(text)
-    except YamlProblem as exc:
-        raise SpecError(
-            source, [SpecProblem("(yaml)", exc.message, exc.line, exc.column)]
-        ) from None
+    doc = parse_document(text, source)
     if doc.data is None:
         message = "the spec is empty; `roachevo init` writes a starter spec"
         raise SpecError(source, [SpecProblem("(root)", message, 1, 1)])

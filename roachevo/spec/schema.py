@@ -5,22 +5,29 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from pydantic import BaseModel
+
 from roachevo.spec.model import Spec
 
 SCHEMA_FILE = "schemas/roachevo-spec.schema.json"
 SCHEMA_ID = "https://roachevo.dev/schemas/roachevo-spec.schema.json"
 
 
-def json_schema() -> dict[str, Any]:
-    """The spec's JSON Schema (draft 2020-12) as a dict."""
-    schema = Spec.model_json_schema(mode="validation")
+def model_schema(model: type[BaseModel], schema_id: str) -> dict[str, Any]:
+    """A model's JSON Schema (draft 2020-12) as a dict."""
+    schema = model.model_json_schema(mode="validation")
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": SCHEMA_ID,
+        "$id": schema_id,
         **schema,
     }
 
 
-def schema_text() -> str:
-    """The schema as stable, pretty JSON text with a trailing newline."""
-    return json.dumps(json_schema(), indent=2, sort_keys=True) + "\n"
+def json_schema() -> dict[str, Any]:
+    """The spec's JSON Schema."""
+    return model_schema(Spec, SCHEMA_ID)
+
+
+def schema_text(schema: dict[str, Any] | None = None) -> str:
+    """A schema (default: the spec's) as stable, pretty JSON text with a trailing newline."""
+    return json.dumps(json_schema() if schema is None else schema, indent=2, sort_keys=True) + "\n"

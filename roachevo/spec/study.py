@@ -27,9 +27,10 @@ from pydantic import Field, ValidationError, WithJsonSchema, field_validator
 
 from roachevo.spec.base import SpecModel
 from roachevo.spec.errors import SpecError, SpecProblem, _suggest, locate, problems_from
-from roachevo.spec.loader import LoadedSpec, load_text, read_text
+from roachevo.spec.loader import LoadedSpec, load_text, parse_document, read_text
 from roachevo.spec.model import NAME_PATTERN
-from roachevo.spec.yamlio import Document, YamlProblem, parse
+from roachevo.spec.schema import model_schema, schema_text
+from roachevo.spec.yamlio import Document
 
 STUDY_SCHEMA_FILE = "schemas/roachevo-study.schema.json"
 STUDY_SCHEMA_ID = "https://roachevo.dev/schemas/roachevo-study.schema.json"
@@ -48,21 +49,22 @@ SEEDS_SCHEMA = {
 }
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``0-4`` -> [0, 1, 2, 3, 4]; ``0,3,7`` and ``1-3,9`` too; raises ValueError."""
+def parse_seeds(text: str, label: str = "seeds") -> list[int]:
+    """``0-4`` -> [0, 1, 2, 3, 4]; ``0,3,7`` and ``1-3,9`` too; raises ValueError whose
+    message starts with ``label`` (where the text came from)."""
     out: list[int] = []
     for part in text.replace(" ", "").split(","):
         lo, dash, hi = part.partition("-")
         if not lo.isdigit() or (dash and not hi.isdigit()):
-            raise ValueError(f"seeds {text!r}: expected a list like 0-4 or 0,3,7")
+            raise ValueError(f"{label} {text!r}: expected a list like 0-4 or 0,3,7")
         first, last = int(lo), int(hi) if dash else int(lo)
         if last < first:
-            raise ValueError(f"seeds {text!r}: {part} is an empty range")
+            raise ValueError(f"{label} {text!r}: {part} is an empty range")
         out.extend(range(first, last + 1))
     if len(set(out)) != len(out):
-        raise ValueError(f"seeds {text!r}: a seed is repeated")
+        raise ValueError(f"{label} {text!r}: a seed is repeated")
     if len(out) > 1000:
-        raise ValueError(f"seeds {text!r}: at most 1000 seeds")
+        raise ValueError(f"{label} {text!r}: at most 1000 seeds")
     return out
 
 
@@ -215,12 +217,7 @@ def load_study(path: str | FsPath) -> LoadedStudy:
 
 
 def _parse(text: str, source: str) -> Document:
-    try:
-        doc = parse(text)
-    except YamlProblem as exc:
-        raise SpecError(
-            source, [SpecProblem("(yaml)", exc.message, exc.line, exc.column)]
-        ) from None
+    doc = parse_document(text, source)
     if not isinstance(doc.data, dict):
         message = "a study is a mapping (name:, scenarios:, grids:, ...); see examples/study-*.yaml"
         raise SpecError(source, [SpecProblem("(root)", message, 1, 1)])
@@ -350,14 +347,9 @@ def _unique(problems: list[SpecProblem]) -> list[SpecProblem]:
 
 def study_schema() -> dict[str, Any]:
     """The study file's JSON Schema (draft 2020-12)."""
-    schema = Study.model_json_schema(mode="validation")
-    return {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": STUDY_SCHEMA_ID,
-        **schema,
-    }
+    return model_schema(Study, STUDY_SCHEMA_ID)
 
 
 def study_schema_text() -> str:
     """The schema as stable, pretty JSON text with a trailing newline."""
-    return json.dumps(study_schema(), indent=2, sort_keys=True) + "\n"
+    return schema_text(study_schema())
