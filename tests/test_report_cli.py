@@ -10,9 +10,9 @@ import pytest
 from typer.testing import CliRunner
 
 from roachevo.cli.app import app
-from roachevo.spec.study import parse_seeds
 from roachevo.design.gene_table import REPORT_GENES
 from roachevo.report import figures
+from roachevo.spec.study import parse_seeds
 from roachevo.store import RunDir
 
 from .conftest import ROOT

@@ -207,7 +207,7 @@ def test_dry_run_lists_every_run_and_runs_nothing(tmp_path: Path) -> None:
     # at most top_k = 5 designs and the standard on 1 episode (nothing varies)
     assert all(r["episodes"] == 2 * 5 + 1 + 6 for r in data["runs"])
     assert data["episodes_to_run"] == 8 * 17
-    assert data["estimate_s"] > 0 and data["estimate_is_lower_bound"]
+    assert data["estimate_s"] > 0 and data["estimate_is_rough"]
     assert set(data["bare_episode_s"]) == {"flat-straight", "hilly-straight"}
     assert not (tmp_path / "studies").exists()
 

@@ -66,7 +66,7 @@ def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) 
     observed = studies.observed_costs(planned)
     rows = [_plan_row(p, observed, bare, n) for p in planned]
     total = studies.estimate(planned, observed, bare, n)
-    lower = any(p.remaining and p.run.scenario not in observed for p in planned)
+    rough = any(p.remaining and p.run.scenario not in observed for p in planned)
     data = {
         "study": loaded.study.name,
         "directory": str(studies.study_dir(loaded)),
@@ -74,7 +74,7 @@ def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) 
         "runs": rows,
         "episodes_to_run": sum(p.remaining for p in planned),
         "estimate_s": round(total, 1),
-        "estimate_is_lower_bound": lower,
+        "estimate_is_rough": rough,
         "bare_episode_s": {k: round(v, 5) for k, v in bare.items()},
         "observed_episode_s": {k: round(v, 5) for k, v in observed.items()},
         "transfers": [t.model_dump() for t in loaded.study.transfer],
@@ -97,9 +97,10 @@ def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) 
         )
     err.print(table)
     source = (
-        "lower bound: bare standard-leg episodes measured now, without the optimiser, "
-        "process hand-offs or validation overheads"
-        if lower
+        "rough: the standard leg's episodes measured now, divided by the workers; a run's "
+        "designs flip, fail or cost more, and the optimiser and hand-offs add; the study's "
+        "finished runs replace it"
+        if rough
         else "from this study's finished runs"
     )
     err.print(

@@ -138,8 +138,9 @@ def conflicts(planned: list[PlannedRun]) -> list[str]:
 
 def measure_costs(loaded: LoadedStudy) -> dict[str, float]:
     """Seconds per bare episode of each scenario (the standard leg, this process, after one
-    warm-up episode): a lower bound of a run's cost per episode, which adds the optimiser,
-    process hand-offs and flipped or infeasible designs."""
+    warm-up episode): a rough cost per episode of a run, whose designs are cheaper (flipped,
+    infeasible) or dearer than the standard leg, and which adds the optimiser and process
+    hand-offs."""
     from roachevo.design.genome import design_from_tip
     from roachevo.sim.episode import Scenario, run_episode
 
@@ -408,7 +409,7 @@ def estimate(
 ) -> float:
     """Wall seconds to finish the plan: each run's remaining episodes times its scenario's
     observed wall seconds per episode in this study, or else its bare episode cost divided by
-    ``workers`` (then a lower bound)."""
+    ``workers`` (then rough)."""
     seconds = 0.0
     for p in planned:
         if p.run.scenario in observed:
