@@ -228,3 +228,68 @@ def test_end_to_end_bench_replays_the_runs_own_episodes() -> None:
     )
     assert 0 < floor < run and 0 < first < run
     assert abs(ratio - floor / run) < 0.01
+
+
+def test_reproduction_publishes_a_partial_report_study(tmp_path) -> None:
+    """bench/reproduction.py on the report's grid shrunk to one seed and one generation of
+    tiny episodes: every section, figure and claim is written, and held-out numbers come
+    from the transfers of the finished runs only."""
+    import json
+
+    import yaml
+
+    data = yaml.safe_load((ROOT / "examples" / "study-report.yaml").read_text())
+    data["output"] = str(tmp_path / "studies")
+    data["set"] = {
+        "evolution.generations": 1,
+        "optimiser.population": 2,
+        "optimiser.iterations": 1,
+        "episode.steps": 200,
+        "evaluation.workers": 2,
+    }
+    for scenario in data["scenarios"].values():
+        scenario["spec"] = str(ROOT / "examples" / scenario["spec"])
+    data["grids"][0]["seeds"] = [0, 1]
+    data["grids"][1]["seeds"] = [0]
+    for transfer in data["transfer"]:
+        transfer["episodes"] = 2
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump(data))
+    result = subprocess.run(
+        [sys.executable, "-m", "roachevo", "study", str(study)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    out = tmp_path / "docs"
+    _bench("reproduction.py", str(study), "--out", str(out))
+    text = (out / "reproduction.md").read_text()
+    assert "**Status: 25 of 25 runs finished** (complete)" in text
+    for heading in ("flat-straight", "hilly-straight", "flat-curved", "hilly-curved"):
+        assert f"## {heading} (report section" in text
+        assert (out / "img" / f"reproduction-{heading}.png").stat().st_size > 10_000
+    assert "beside Table 5.1" in text and "beside Table 5.12" in text
+    numbers = json.loads((out / "reproduction.json").read_text())
+    ids = {c["id"] for c in numbers["claims"]}
+    assert {"rl_beats_hill_climbing", "spheres_preferred", "one_joint_per_leg"} <= ids
+    assert {"hilly_big_heavy_tips", "flat_soft_springs", "eq33_similar"} <= ids
+    verdicts = {c["id"]: c["verdict"] for c in numbers["claims"]}
+    assert verdicts["spheres_preferred"].startswith("not testable yet")  # 2 starts < 3
+    methods = numbers["scenarios"]["hilly-curved"]["methods"]
+    assert set(methods) == {"reinforce", "actor_critic", "hill_climb"}
+    for method in methods.values():
+        assert method["seeds"] == [0, 1]
+        assert method["held_out"]["episodes"] == 2 and method["held_out"]["test"] == (
+            "robust-hilly-curved"
+        )
+    robust = [e for e in numbers["transfers"] if e["test"] == "robust-hilly-curved"]
+    assert len(robust) == 3 and all([r["seed"] for r in e["runs"]] == [0, 1] for e in robust)
+    assert numbers["eq3_3"]["pair"]["n_a"] == 1
+    tests = [e for e in numbers["transfers"] if e["test"] == "flat-curved"]
+    assert {e["group"] for e in tests} == {
+        "flat-straight-reinforce",
+        "flat-straight-actor_critic",
+        "flat-straight-hill_climb",
+        "flat-straight-eq3_3-actor_critic",
+    }

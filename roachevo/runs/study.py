@@ -40,7 +40,7 @@ from roachevo.runs.runner import Outcome, _resume, _start
 from roachevo.spec.loader import LoadedSpec, spec_hash
 from roachevo.spec.model import Spec
 from roachevo.spec.search import ObjectiveTerm, ParetoObjective, WeightedObjective
-from roachevo.spec.study import LoadedStudy, StudyRun
+from roachevo.spec.study import LoadedStudy, StudyRun, Transfer
 from roachevo.store import RunDir, StoreError, is_run_dir
 from roachevo.store.manifest import atomic_write, utc_now
 
@@ -194,8 +194,7 @@ def run_study(
     root = study_dir(loaded)
     _write_study_files(loaded, root)
     outcome = StudyOutcome()
-    started, session_start = clock(), utc_now()
-    todo = [p for p in planned if p.state != "finished"]
+    session = Session(root, clock, sum(p.state != "finished" for p in planned))
     display.start(planned)
     shared = SharedBackend(workers)
     references: dict[str, LoadedSpec] = {}
@@ -210,6 +209,7 @@ def run_study(
             result = _one(p, spec_loaded, shared(spec_loaded.spec), display.run(p), command)
             outcome.outcomes.append(result)
             display.finished(p, result)
+            session.record(outcome)
             if result.status != "finished":
                 return outcome
         if loaded.study.transfer:
@@ -217,7 +217,7 @@ def run_study(
         return outcome
     finally:
         shared.close()
-        _record_session(root, session_start, clock() - started, len(todo), outcome)
+        session.record(outcome, final=True)
 
 
 def _resolved(loaded: LoadedSpec, cache: dict[str, LoadedSpec]) -> LoadedSpec:
@@ -307,27 +307,41 @@ def _write_status(root: Path, status: dict[str, Any]) -> None:
     atomic_write(root / "study.json", text.encode("utf-8"), what="writing study.json")
 
 
-def _record_session(
-    root: Path, start: str, seconds: float, todo: int, outcome: StudyOutcome
-) -> None:
-    """Append this session's wall time [s] to ``study.json`` (the study's total wall time is
-    the sum over sessions)."""
-    status = _read_status(root)
-    sessions = [s for s in status.get("sessions", []) if isinstance(s, dict)]
-    ran = sum(o.status != "finished" or o.message != "already finished" for o in outcome.outcomes)
-    sessions.append(
-        {
-            "started": start,
-            "wall_time_s": round(seconds, 3),
+class Session:
+    """This invocation's entry in ``study.json``'s ``sessions``: written when it starts
+    (status ``running``), after every run and at the end, so a SIGKILLed session keeps the
+    wall time [s] up to its last finished run. The study's ``wall_time_s`` is the sum over
+    sessions."""
+
+    def __init__(self, root: Path, clock: Callable[[], float], todo: int):
+        self.root, self.clock, self.todo = root, clock, todo
+        self.started = clock()
+        status = _read_status(root)
+        self.index = len([s for s in status.get("sessions", []) if isinstance(s, dict)])
+        self.entry = {
+            "started": utc_now(),
+            "wall_time_s": 0.0,
             "runs_to_do": todo,
-            "runs_ran": ran,
-            "status": outcome.status,
+            "runs_ran": 0,
+            "status": "running",
         }
-    )
-    status["sessions"] = sessions
-    status["wall_time_s"] = round(sum(float(s.get("wall_time_s", 0)) for s in sessions), 3)
-    with contextlib.suppress(StoreError):  # the runs are safe; only this record would be lost
-        _write_status(root, status)
+        self._write()
+
+    def record(self, outcome: StudyOutcome, final: bool = False) -> None:
+        ran = [o for o in outcome.outcomes if o.message != "already finished"]
+        self.entry.update(wall_time_s=round(self.clock() - self.started, 3), runs_ran=len(ran))
+        if final:
+            self.entry["status"] = outcome.status
+        self._write()
+
+    def _write(self) -> None:
+        status = _read_status(self.root)
+        sessions = [s for s in status.get("sessions", []) if isinstance(s, dict)]
+        sessions = [*sessions[: self.index], dict(self.entry)]
+        status["sessions"] = sessions
+        status["wall_time_s"] = round(sum(float(s.get("wall_time_s", 0)) for s in sessions), 3)
+        with contextlib.suppress(StoreError):  # the runs are safe; only this record is lost
+            _write_status(self.root, status)
 
 
 def write_transfers(loaded: LoadedStudy, backend_for: Callable[[Spec], Backend]) -> Path:
@@ -340,15 +354,8 @@ def write_transfers(loaded: LoadedStudy, backend_for: Callable[[Spec], Backend])
         for run in loaded.runs:
             if run.scenario == transfer.train:
                 groups.setdefault(run.group, []).append(run)
-        for group, runs in groups.items():
-            test = loaded.transferred(runs[0], transfer.test).spec
-            n = transfer.episodes or (
-                VARIED_EPISODES if test.episodes_vary else DETERMINISTIC_EPISODES
-            )
-            backend = backend_for(test)
-            designs = [Candidate(design_from_run(run_path(loaded, r)), "search") for r in runs]
-            result = validate(test, backend, designs, n)
-            entries.append(_transfer_entry(transfer.train, transfer.test, group, runs, result))
+        for runs in groups.values():
+            entries.append(transfer_group(loaded, transfer, runs, backend_for))
     path = study_dir(loaded) / "transfer.json"
     data = {"format": TRANSFER_FORMAT, "transfers": entries}
     text = json.dumps(data, indent=2, allow_nan=False) + "\n"
@@ -356,35 +363,71 @@ def write_transfers(loaded: LoadedStudy, backend_for: Callable[[Spec], Backend])
     return path
 
 
-def _transfer_entry(
-    train: str, test: str, group: str, runs: list[StudyRun], result: dict[str, Any]
+def transfer_group(
+    loaded: LoadedStudy,
+    transfer: Transfer,
+    runs: list[StudyRun],
+    backend_for: Callable[[Spec], Backend],
 ) -> dict[str, Any]:
-    designs = result["designs"]
-    standard = designs[-1]
-    rows = []
-    for run, entry in zip(runs, designs[:-1], strict=True):
-        objective = entry["objective"]
-        reference = standard["objective"]
-        rows.append(
+    """One transfer entry: the final designs of ``runs`` (one group's seeds, each run
+    finished) on the test scenario with the first run's levels and seed, and the standard
+    leg on the same episodes. A run whose search found no working design has no final
+    design: its row says so and is left out of the counts."""
+    test = loaded.transferred(runs[0], transfer.test).spec
+    n = transfer.episodes or (VARIED_EPISODES if test.episodes_vary else DETERMINISTIC_EPISODES)
+    finals: dict[str, Candidate | str] = {}
+    for r in runs:
+        try:
+            finals[r.name] = Candidate(design_from_run(run_path(loaded, r)), "search")
+        except StoreError as exc:
+            finals[r.name] = str(exc)
+    candidates = [c for c in finals.values() if isinstance(c, Candidate)]
+    result = validate(test, backend_for(test), candidates, n)
+    return _transfer_entry(transfer.train, transfer.test, runs, finals, result)
+
+
+def _transfer_entry(
+    train: str,
+    test: str,
+    runs: list[StudyRun],
+    finals: dict[str, Candidate | str],
+    result: dict[str, Any],
+) -> dict[str, Any]:
+    designs = iter(result["designs"][:-1])
+    standard = result["designs"][-1]
+    rows: list[dict[str, Any]] = []
+    for run in runs:
+        row: dict[str, Any] = {
+            "run": run.name,
+            "seed": run.seed,
+            "design": None,
+            "objective": None,
+            "ci": None,
+            "failures": 0,
+            "metrics": {},
+            "minus_standard": None,
+            "vs_standard": None,
+            "failure": None,
+        }
+        final = finals[run.name]
+        if not isinstance(final, Candidate):
+            rows.append({**row, "failure": final})
+            continue
+        entry = next(designs)
+        row.update(
             {
-                "run": run.name,
-                "seed": run.seed,
-                "design": entry["design"],
-                "objective": objective,
-                "ci": entry["ci"],
-                "failures": entry["failures"],
-                "metrics": entry["metrics"],
-                "minus_standard": None
-                if objective is None or reference is None
-                else objective - reference,
-                "vs_standard": entry["vs_standard"],
+                k: entry[k]
+                for k in ("design", "objective", "ci", "failures", "metrics", "vs_standard")
             }
         )
+        if entry["objective"] is not None and standard["objective"] is not None:
+            row["minus_standard"] = entry["objective"] - standard["objective"]
+        rows.append(row)
     finite = [r["minus_standard"] for r in rows if r["minus_standard"] is not None]
     return {
         "train": train,
         "test": test,
-        "group": group,
+        "group": runs[0].group,
         "levels": dict(runs[0].levels),
         "episodes": result["episodes"],
         "seeds": result["seeds"],
