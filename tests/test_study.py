@@ -378,3 +378,53 @@ def test_study_stopped_mid_run_and_rerun_equals_an_uninterrupted_one(
 
 def stderr_tail(result: subprocess.CompletedProcess[str]) -> str:
     return result.stderr[-2000:]
+
+
+# -- the study's progress display ---------------------------------------------------------------
+
+
+def test_study_display_weighs_the_eta_by_each_scenarios_cost(tmp_path: Path) -> None:
+    """Plain lines off a terminal: a line per run started and finished, the ETA from cost
+    units: after the cheap half of the work (flat, 1 unit per episode) the dear half (hilly,
+    3 units) is still to come, so the ETA is 3x the elapsed time, not 1x."""
+    import io
+
+    from rich.console import Console
+
+    from roachevo.cli.study_progress import StudyDisplay
+    from roachevo.runs.study import Outcome, plan
+
+    from .test_progress_plain import Clock, evaluations_done
+    from .test_progress_plain import finished as gen_finished
+
+    loaded = load_study(_tiny(tmp_path, **{"seeds: 0-1": "seeds: 0"}))
+    planned = [p for p in plan(loaded) if p.run.levels[0][1] == "hill_climb"]
+    assert [p.run.scenario for p in planned] == ["flat-straight", "hilly-straight"]
+    out = io.StringIO()
+    clock = Clock()
+    display = StudyDisplay(
+        "tiny",
+        {"flat-straight": 1.0, "hilly-straight": 3.0},
+        console=Console(file=out, width=200),
+        clock=clock,
+        interval=0.0,
+    )
+    display.start(planned)
+    run = display.run(planned[0])
+    per_run = planned[0].remaining  # episodes of one run: 2 x (4 + 1) + 1 + 6 validated
+    run(evaluations_done(per_run - 6))
+    clock.now = 10.0
+    run(gen_finished(1))
+    display.finished(planned[0], Outcome(None, "finished", "finished 2 generations"))  # type: ignore[arg-type]
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "study tiny: 2 runs, 0 finished, 2 to run"
+    assert lines[1].startswith(
+        "[1/2] flat-straight-hill_climb-s0 (flat-straight, optimiser hill_climb): starting"
+    )
+    assert lines[-1] == (
+        "[1/2] flat-straight-hill_climb-s0: finished 2 generations, elapsed 0:00:10, "
+        "study eta 0:00:30"
+    )
+    display.run(planned[1])
+    assert out.getvalue().splitlines()[-1].startswith("[2/2] hilly-straight-hill_climb-s0")
+    display.close()
