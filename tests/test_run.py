@@ -202,6 +202,12 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(
     assert run_rows(run_dir) == run_rows(reference)
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default disposition, which a shell's background job (CI under
+    nohup) inherits as "ignored"; Python then installs no KeyboardInterrupt handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 SIGNALS = [(signal.SIGINT, 130, "Ctrl-C"), (signal.SIGTERM, 143, "SIGTERM")]
 SIGNALS.append((signal.SIGHUP, 129, "SIGHUP"))
 
@@ -220,6 +226,7 @@ def test_ctrl_c_sigterm_and_sighup_stop_cleanly_and_say_how_to_resume(
             stderr=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
+            preexec_fn=_default_sigint,
         )
         run_dir = runs / "quickstart"
         deadline = time.time() + 120

@@ -60,11 +60,12 @@ def run(
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
     from roachevo.backends.pool import prestart_for
 
-    prestart_for(loaded.spec, workers)  # the workers start while the run is prepared
+    target = runs_dir or Path(loaded.spec.output.runs_dir)
+    if not (target / loaded.spec.name).exists():  # else the run is refused: no workers needed
+        prestart_for(loaded.spec, workers)  # the workers start while the run is prepared
     from roachevo.runs.runner import start_run
 
     print_warnings(loaded)
-    target = runs_dir or Path(loaded.spec.output.runs_dir)
     outcome = _guarded(
         lambda display: start_run(loaded, target, workers, display, sys.argv),
         loaded.spec.name,
