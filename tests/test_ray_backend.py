@@ -290,3 +290,50 @@ def test_workers_on_another_roachevo_version_are_refused(
     with pytest.raises(RuntimeError, match="install the same version on every node"):
         RayBackend(_spec("evaluation.backend=ray", "evaluation.address=auto"))
     assert not ray.is_initialized()  # the failed start disconnected again
+
+
+def test_a_study_shares_one_ray_instance_across_scenarios(
+    cluster: dict[str, str], tmp_path: Path
+) -> None:
+    """One private Ray instance serves a study's runs on two scenarios (flat, hills): each
+    run's rows equal a serial run of its stored spec."""
+    study = tmp_path / "study.yaml"
+    study.write_text(
+        f"""version: 1
+name: ray
+output: {tmp_path / "studies"}
+set: {{evolution.generations: 2, optimiser.population: 4, optimiser.iterations: 1,
+       episode.steps: 200, evaluation.backend: ray, evaluation.workers: 2}}
+scenarios:
+  flat: {{spec: {ROOT / "examples" / "flat-straight.yaml"}}}
+  hilly: {{spec: {ROOT / "examples" / "hilly-straight.yaml"}}}
+grids:
+  - scenarios: [flat, hilly]
+    axes: {{optimiser: {{hc: {{optimiser.kind: hill_climb}}}}}}
+    seeds: 0
+"""
+    )
+    env = {**os.environ, "RAY_ADDRESS": cluster["gcs"]}  # address null: never that cluster
+    done = subprocess.run(
+        [sys.executable, "-m", "roachevo", "study", str(study)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    for name in ("flat-hc-s0", "hilly-hc-s0"):
+        run = tmp_path / "studies" / "ray" / "runs" / name.rsplit("-s", 1)[0] / name
+        result = runner.invoke(
+            app,
+            [
+                "run",
+                str(run / "spec.yaml"),
+                "--runs-dir",
+                str(tmp_path / "serial"),
+                "--set",
+                "evaluation.backend=serial",
+            ],
+        )
+        assert result.exit_code == 0, result.stderr
+        assert run_rows(tmp_path / "serial" / name) == run_rows(run)

@@ -3,10 +3,10 @@
 The pool comes from :mod:`roachevo.backends.pool`: started when the backend is made, or
 earlier by the CLI, as soon as the spec is known. Workers start with ``OMP_NUM_THREADS=1``,
 ignore Ctrl-C and SIGHUP (the main process handles them and shuts the pool down) and build the
-scenario once from the spec's JSON. A study's runs share one pool (:meth:`ProcessBackend.use`):
-a job of another spec carries that spec's JSON, and each worker keeps the scenarios of its
-last :data:`SCENARIO_CACHE` specs. Designs are sent in order and results gathered in order,
-so the outcome equals the serial backend's, bitwise.
+scenario once from the spec's JSON. A study's runs share one pool (``Backend.use``): a job of
+another spec carries that spec's JSON, and each worker keeps the scenarios of its last few
+specs (:class:`~roachevo.backends.base.ScenarioCache`). Designs are sent in order and results
+gathered in order, so the outcome equals the serial backend's, bitwise.
 A worker never outlives the process that started it (a watchdog on its parent, see
 :mod:`roachevo.backends.pool`).
 """
@@ -18,42 +18,26 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from roachevo.backends import pool
-from roachevo.backends.base import Backend
+from roachevo.backends.base import Backend, ScenarioCache
 from roachevo.design.record import Design
-from roachevo.sim.episode import EpisodeResult, Scenario, run_episode
+from roachevo.sim.episode import EpisodeResult, run_episode
 from roachevo.sim.evaluate import EpisodeJob, slim
 from roachevo.spec.model import Spec
 
-_SCENARIO: Scenario | None = None
-_OTHERS: dict[str, Scenario] = {}  # spec JSON -> scenario, oldest first
-SCENARIO_CACHE = 4
+_SCENARIOS: ScenarioCache | None = None
 MAX_RETRIES = 2
 
 
 def init_worker(spec_json: str) -> None:
     """Worker initializer, called by :func:`roachevo.backends.pool._boot` once the worker's
     signals and parent watchdog are set: the scenario, built once from the spec's JSON."""
-    global _SCENARIO
-    _SCENARIO = Scenario.from_spec(Spec.model_validate_json(spec_json))
+    global _SCENARIOS
+    _SCENARIOS = ScenarioCache(spec_json)
 
 
 def _work(design: Design, seed: int, spec_json: str | None = None) -> EpisodeResult:
-    assert _SCENARIO is not None, "worker not initialised"
-    return slim(run_episode(_scenario(spec_json), design, seed))
-
-
-def _scenario(spec_json: str | None) -> Scenario:
-    """The pool's own scenario (``None``), or another spec's, built once and cached."""
-    if spec_json is None:
-        assert _SCENARIO is not None
-        return _SCENARIO
-    scenario = _OTHERS.pop(spec_json, None)
-    if scenario is None:
-        scenario = Scenario.from_spec(Spec.model_validate_json(spec_json))
-        while len(_OTHERS) >= SCENARIO_CACHE:
-            del _OTHERS[next(iter(_OTHERS))]
-    _OTHERS[spec_json] = scenario  # most recent last
-    return scenario
+    assert _SCENARIOS is not None, "worker not initialised"
+    return slim(run_episode(_SCENARIOS.get(spec_json), design, seed))
 
 
 class ProcessBackend(Backend):
@@ -61,17 +45,16 @@ class ProcessBackend(Backend):
     batch retried (evaluations are pure functions of design and seeds)."""
 
     name = "process"
+    switches = True
 
     def __init__(self, spec: Spec, workers: int):
         super().__init__(spec, max(1, workers))
-        self._spec_json = spec.model_dump_json()
-        self._job_spec: str | None = None  # the spec jobs carry when it is not the pool's
         self._pool: ProcessPoolExecutor | None = None
         self._executor()  # workers start now, while the caller prepares the run
 
     def _executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            self._pool = pool.take(self._spec_json, self.workers)
+            self._pool = pool.take(self._own_json, self.workers)
         return self._pool
 
     def run_episodes(self, jobs: Sequence[EpisodeJob]) -> list[EpisodeResult]:
@@ -90,13 +73,6 @@ class ProcessBackend(Backend):
                         "out of memory, or a crash in the simulator?"
                     ) from None
         raise AssertionError("unreachable")
-
-    def use(self, spec: Spec) -> bool:
-        """Evaluate ``spec``'s scenario on the same workers from now on."""
-        self.spec = spec
-        spec_json = spec.model_dump_json()
-        self._job_spec = None if spec_json == self._spec_json else spec_json
-        return True
 
     def close(self) -> None:
         """Shut the pool down, cancelling queued work."""

@@ -35,10 +35,10 @@ from typing import Any
 import ray
 
 import roachevo
-from roachevo.backends.base import Backend
+from roachevo.backends.base import Backend, ScenarioCache
 from roachevo.backends.reaper import Reaper
 from roachevo.design.record import Design
-from roachevo.sim.episode import EpisodeResult, Scenario, run_episode
+from roachevo.sim.episode import EpisodeResult, run_episode
 from roachevo.sim.evaluate import EpisodeJob, slim
 from roachevo.spec.model import Spec
 
@@ -57,14 +57,15 @@ _EXCEPTION_LINE = re.compile(r"^[A-Za-z_][\w.]*(Error|Exception): ")
 
 
 class _Worker:
-    """One actor: the scenario built once, then one evaluation per call."""
+    """One actor: the scenario built once, then one evaluation per call (a job of another
+    spec, a study's next run, carries that spec's JSON: ``Backend.use``)."""
 
     def __init__(self, spec_json: str):
-        self.scenario = Scenario.from_spec(Spec.model_validate_json(spec_json))
+        self.scenarios = ScenarioCache(spec_json)
 
-    def episode(self, design: Design, seed: int) -> EpisodeResult:
+    def episode(self, design: Design, seed: int, spec_json: str | None = None) -> EpisodeResult:
         """Run one episode, slimmed (recordings and trajectories are not stored)."""
-        return slim(run_episode(self.scenario, design, seed))
+        return slim(run_episode(self.scenarios.get(spec_json), design, seed))
 
     def info(self) -> tuple[int, str]:
         """(process id, roachevo version) of this worker."""
@@ -78,6 +79,7 @@ class RayBackend(Backend):
     """``workers`` single-CPU actors on a Ray cluster (``None``: one per CPU of the cluster)."""
 
     name = "ray"
+    switches = True
 
     def __init__(self, spec: Spec, workers: int | None = None):
         address = spec.evaluation.address
@@ -93,7 +95,6 @@ class RayBackend(Backend):
             if workers is None:
                 workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
             super().__init__(spec, max(1, workers))
-            self._spec_json = spec.model_dump_json()
             self._start_actors()
         except BaseException:
             self.close()
@@ -102,7 +103,7 @@ class RayBackend(Backend):
     def _start_actors(self) -> None:
         options = {"runtime_env": {"env_vars": dict(WORKER_ENV)}}
         self._actors = [
-            _RemoteWorker.options(**options).remote(self._spec_json) for _ in range(self.workers)
+            _RemoteWorker.options(**options).remote(self._own_json) for _ in range(self.workers)
         ]
         try:
             infos = ray.get([a.info.remote() for a in self._actors], timeout=STARTUP_TIMEOUT_S)
@@ -140,7 +141,7 @@ class RayBackend(Backend):
             item = next(work, None)
             if item is not None:
                 index, (design, seed) = item
-                pending[actor.episode.remote(design, seed)] = (index, actor)
+                pending[actor.episode.remote(design, seed, self._job_spec)] = (index, actor)
 
         for _ in range(IN_FLIGHT):
             for actor in self._actors:

@@ -16,8 +16,9 @@ what the study now makes is a conflict, reported before anything runs: a changed
 silently mixes old and new runs. ``transfer.json`` is written atomically once every run of
 its groups is finished, and only then.
 
-Workers: the process and serial backends switch scenario between runs (``Backend.use``), so
-one pool serves the whole study; a Ray backend is made anew for each run.
+Workers: every backend switches scenario between runs (``Backend.use``), so one pool (one Ray
+instance and its actors) serves the whole study; a run asking for another backend kind gets a
+new one.
 """
 
 from __future__ import annotations
@@ -238,8 +239,8 @@ def _resolved(loaded: LoadedSpec, cache: dict[str, LoadedSpec]) -> LoadedSpec:
 
 class SharedBackend:
     """The study's one backend: called with a spec, it returns the backend switched to that
-    spec's scenario (``Backend.use``), or a new one where the old cannot switch (another
-    kind, or Ray), closing the old."""
+    spec's scenario (``Backend.use``), or a new one where the old cannot switch (the spec
+    asks for another kind), closing the old."""
 
     def __init__(self, workers: int | None):
         self.workers = workers
