@@ -148,6 +148,8 @@ def _run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) -> N
         raise fail([str(exc)]) from None
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
+    except RuntimeError as exc:  # the backends' own: workers died, Ray unreachable, ...
+        raise fail([f"error: {exc}"], code=1) from None
     finally:
         display.close()
     root = studies.study_dir(loaded)

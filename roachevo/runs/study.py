@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -34,34 +33,45 @@ from typing import Any
 
 from roachevo.backends.base import Backend
 from roachevo.backends.registry import make_backend
-from roachevo.evolve.validation import Candidate, validate
-from roachevo.report.summary import design_from_run
-from roachevo.runs.reference import resolve_reference
+from roachevo.runs.reference import resolve_reference, with_reference
 from roachevo.runs.runner import Outcome, _resume, _start
-from roachevo.spec.loader import LoadedSpec, spec_hash
+from roachevo.runs.study_plan import (
+    PlannedRun,
+    conflicts,
+    episode_count,
+    estimate,
+    measure_costs,
+    observed_costs,
+    plan,
+    run_path,
+    study_dir,
+)
+from roachevo.runs.transfer import transfer_group, write_transfers
+from roachevo.spec.loader import LoadedSpec
 from roachevo.spec.model import Spec
-from roachevo.spec.search import ObjectiveTerm, ParetoObjective, WeightedObjective
-from roachevo.spec.study import LoadedStudy, StudyRun, Transfer
-from roachevo.store import RunDir, StoreError, is_run_dir
+from roachevo.spec.search import ParetoObjective
+from roachevo.spec.study import LoadedStudy, StudyRun
+from roachevo.store import RunDir, StoreError
 from roachevo.store.manifest import atomic_write, utc_now
 
+__all__ = [
+    "Outcome",
+    "PlannedRun",
+    "SharedBackend",
+    "StudyOutcome",
+    "conflicts",
+    "episode_count",
+    "estimate",
+    "measure_costs",
+    "observed_costs",
+    "plan",
+    "run_path",
+    "run_study",
+    "study_dir",
+    "transfer_group",
+]
+
 STUDY_FORMAT = "roachevo-study/1"
-TRANSFER_FORMAT = "roachevo-transfer/1"
-DETERMINISTIC_EPISODES = 1
-VARIED_EPISODES = 32  # a transfer's held-out episodes on a scenario whose conditions vary
-
-
-@dataclass(frozen=True)
-class PlannedRun:
-    """A grid point and how it stands on disk."""
-
-    run: StudyRun
-    path: Path
-    state: str  # new | resume | finished | conflict
-    done: int  # generations done
-    episodes: int  # episodes of the whole run (search, references, validation)
-    remaining: int  # episodes still to run
-    message: str = ""
 
 
 @dataclass
@@ -78,105 +88,6 @@ class StudyOutcome:
     @property
     def status(self) -> str:
         return next((o.status for o in self.outcomes if o.status != "finished"), "finished")
-
-
-def study_dir(loaded: LoadedStudy) -> Path:
-    return Path(loaded.study.output) / loaded.study.name
-
-
-def run_path(loaded: LoadedStudy, run: StudyRun) -> Path:
-    return study_dir(loaded) / "runs" / run.group / run.name
-
-
-def episode_count(spec: Spec, done: int = 0) -> int:
-    """Episodes a run still needs after ``done`` generations: per generation its designs and
-    the standard leg, the initial design once, then held-out validation (if any)."""
-    per_generation = spec.optimiser.population * spec.optimiser.iterations + 1
-    generations = spec.evolution.generations
-    search = ((generations - done) * per_generation + (done == 0)) * spec.evaluation.episodes
-    held_out = spec.validation.episodes if spec.episodes_vary else min(spec.validation.episodes, 1)
-    return max(search, 0) + (spec.validation.top_k + 1) * held_out
-
-
-def plan(loaded: LoadedStudy) -> list[PlannedRun]:
-    """Every run of the study with its state on disk."""
-    return [_planned(loaded, run) for run in loaded.runs]
-
-
-def _planned(loaded: LoadedStudy, run: StudyRun) -> PlannedRun:
-    path = run_path(loaded, run)
-    spec = run.loaded.spec
-    total = episode_count(spec)
-    if not path.exists():
-        return PlannedRun(run, path, "new", 0, total, total)
-    if not is_run_dir(path):
-        return PlannedRun(run, path, "conflict", 0, total, total, "exists, not a run directory")
-    stored = RunDir.open(path)
-    if not _same_spec(stored.loaded_spec().spec, spec):
-        message = "its stored spec differs from the study's (the study file changed)"
-        return PlannedRun(run, path, "conflict", 0, total, total, message)
-    manifest = stored.manifest()
-    done = int(manifest.get("generations_done") or 0)
-    if manifest.get("status") == "finished":
-        return PlannedRun(run, path, "finished", done, total, 0)
-    return PlannedRun(run, path, "resume", done, total, episode_count(spec, done))
-
-
-def _same_spec(stored: Spec, planned: Spec) -> bool:
-    """Equal specs, a pareto reference point the run resolved itself included."""
-    theirs, mine = stored.objective, planned.objective
-    pending = isinstance(mine, ParetoObjective) and mine.reference is None
-    if pending and isinstance(theirs, ParetoObjective):
-        objective = mine.model_copy(update={"reference": theirs.reference})
-        planned = planned.model_copy(update={"objective": objective})
-    return spec_hash(stored) == spec_hash(planned)
-
-
-def conflicts(planned: list[PlannedRun]) -> list[str]:
-    """One line per run that cannot be continued."""
-    return [f"{p.path}: {p.message}" for p in planned if p.state == "conflict"]
-
-
-def measure_costs(loaded: LoadedStudy) -> dict[str, float]:
-    """Seconds per bare episode of each scenario (the standard leg, this process, after one
-    warm-up episode): a rough cost per episode of a run, whose designs are cheaper (flipped,
-    infeasible) or dearer than the standard leg, and which adds the optimiser and process
-    hand-offs."""
-    from roachevo.design.genome import design_from_tip
-    from roachevo.sim.episode import Scenario, run_episode
-
-    costs: dict[str, float] = {}
-    for run in loaded.runs:
-        if run.scenario in costs:
-            continue
-        spec = run.loaded.spec
-        if isinstance(spec.objective, ParetoObjective):  # its reference is measured later
-            terms = [ObjectiveTerm(metric=m, weight=1.0) for m in spec.objective.metrics]
-            spec = spec.model_copy(update={"objective": WeightedObjective(terms=terms)})
-        scenario = Scenario.from_spec(spec)
-        standard = design_from_tip(spec.robot.standard_tip)
-        run_episode(scenario, standard, 0)
-        start = time.perf_counter()
-        for seed in (1, 2):
-            run_episode(scenario, standard, seed)
-        costs[run.scenario] = (time.perf_counter() - start) / 2
-    return costs
-
-
-def observed_costs(planned: list[PlannedRun]) -> dict[str, float]:
-    """Seconds per episode of each scenario's finished runs of this study, as they ran
-    (wall time of their generations over their search episodes); empty when none finished."""
-    found: dict[str, list[tuple[float, int]]] = {}
-    for p in planned:
-        if p.state != "finished":
-            continue
-        with RunDir.open(p.path).database(readonly=True) as db:
-            rows = db.generations()
-        wall = sum(r.wall_time for r in rows)
-        spec = p.run.loaded.spec
-        episodes = episode_count(spec) - episode_count(spec, spec.evolution.generations)
-        found.setdefault(p.run.scenario, []).append((wall, episodes))
-    return {s: sum(w for w, _ in v) / max(sum(n for _, n in v), 1) for s, v in found.items()}
 
 
 def run_study(
@@ -232,8 +143,6 @@ def _resolved(loaded: LoadedSpec, cache: dict[str, LoadedSpec]) -> LoadedSpec:
         cache[key] = resolve_reference(loaded)
     reference = cache[key].spec.objective
     assert isinstance(reference, ParetoObjective)
-    from roachevo.runs.reference import with_reference
-
     return with_reference(loaded, dict(reference.reference or {}))
 
 
@@ -343,121 +252,3 @@ class Session:
         status["wall_time_s"] = round(sum(float(s.get("wall_time_s", 0)) for s in sessions), 3)
         with contextlib.suppress(StoreError):  # the runs are safe; only this record is lost
             _write_status(self.root, status)
-
-
-def write_transfers(loaded: LoadedStudy, backend_for: Callable[[Spec], Backend]) -> Path:
-    """Evaluate each transfer's groups' final designs on its test scenario, beside the
-    standard leg on the same episodes (``backend_for(spec)``: a backend for that scenario);
-    write ``transfer.json`` atomically."""
-    entries = []
-    for transfer in loaded.study.transfer:
-        groups: dict[str, list[StudyRun]] = {}
-        for run in loaded.runs:
-            if run.scenario == transfer.train:
-                groups.setdefault(run.group, []).append(run)
-        for runs in groups.values():
-            entries.append(transfer_group(loaded, transfer, runs, backend_for))
-    path = study_dir(loaded) / "transfer.json"
-    data = {"format": TRANSFER_FORMAT, "transfers": entries}
-    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    atomic_write(path, text.encode("utf-8"), what="writing transfer.json")
-    return path
-
-
-def transfer_group(
-    loaded: LoadedStudy,
-    transfer: Transfer,
-    runs: list[StudyRun],
-    backend_for: Callable[[Spec], Backend],
-) -> dict[str, Any]:
-    """One transfer entry: the final designs of ``runs`` (one group's seeds, each run
-    finished) on the test scenario with the first run's levels and seed, and the standard
-    leg on the same episodes. A run whose search found no working design has no final
-    design: its row says so and is left out of the counts."""
-    test = loaded.transferred(runs[0], transfer.test).spec
-    n = transfer.episodes or (VARIED_EPISODES if test.episodes_vary else DETERMINISTIC_EPISODES)
-    finals: dict[str, Candidate | str] = {}
-    for r in runs:
-        try:
-            finals[r.name] = Candidate(design_from_run(run_path(loaded, r)), "search")
-        except StoreError as exc:
-            finals[r.name] = str(exc)
-    candidates = [c for c in finals.values() if isinstance(c, Candidate)]
-    result = validate(test, backend_for(test), candidates, n)
-    return _transfer_entry(transfer.train, transfer.test, runs, finals, result)
-
-
-def _transfer_entry(
-    train: str,
-    test: str,
-    runs: list[StudyRun],
-    finals: dict[str, Candidate | str],
-    result: dict[str, Any],
-) -> dict[str, Any]:
-    designs = iter(result["designs"][:-1])
-    standard = result["designs"][-1]
-    rows: list[dict[str, Any]] = []
-    for run in runs:
-        row: dict[str, Any] = {
-            "run": run.name,
-            "seed": run.seed,
-            "design": None,
-            "objective": None,
-            "ci": None,
-            "failures": 0,
-            "metrics": {},
-            "minus_standard": None,
-            "vs_standard": None,
-            "failure": None,
-        }
-        final = finals[run.name]
-        if not isinstance(final, Candidate):
-            rows.append({**row, "failure": final})
-            continue
-        entry = next(designs)
-        row.update(
-            {
-                k: entry[k]
-                for k in ("design", "objective", "ci", "failures", "metrics", "vs_standard")
-            }
-        )
-        if entry["objective"] is not None and standard["objective"] is not None:
-            row["minus_standard"] = entry["objective"] - standard["objective"]
-        rows.append(row)
-    finite = [r["minus_standard"] for r in rows if r["minus_standard"] is not None]
-    return {
-        "train": train,
-        "test": test,
-        "group": runs[0].group,
-        "levels": dict(runs[0].levels),
-        "episodes": result["episodes"],
-        "seeds": result["seeds"],
-        "varies": result["varies"],
-        "standard": {k: standard[k] for k in ("objective", "ci", "metrics", "failures")},
-        "runs": rows,
-        "beats_standard": sum(d < 0 for d in finite),
-        "median_minus_standard": _median(finite),
-    }
-
-
-def _median(values: list[float]) -> float | None:
-    if not values:
-        return None
-    ordered = sorted(values)
-    mid = len(ordered) // 2
-    return ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2
-
-
-def estimate(
-    planned: list[PlannedRun], observed: dict[str, float], bare: dict[str, float], workers: int
-) -> float:
-    """Wall seconds to finish the plan: each run's remaining episodes times its scenario's
-    observed wall seconds per episode in this study, or else its bare episode cost divided by
-    ``workers`` (then rough)."""
-    seconds = 0.0
-    for p in planned:
-        if p.run.scenario in observed:
-            seconds += p.remaining * observed[p.run.scenario]
-        else:
-            seconds += p.remaining * bare.get(p.run.scenario, math.nan) / max(workers, 1)
-    return seconds

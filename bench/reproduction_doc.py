@@ -1,0 +1,292 @@
+"""The text of docs/reproduction.md from the numbers ``bench/reproduction.py`` gathers."""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+from pathlib import Path
+from typing import Any
+
+from reproduction_claims import METHODS
+
+from roachevo.report import stats
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ("flat-straight", "hilly-straight", "flat-curved", "hilly-curved")
+TABLES = {  # scenario -> (final parameters, ranges over five starts, learning-curve figure)
+    "flat-straight": ("5.1", "5.3", "5.1"),
+    "hilly-straight": ("5.4", "5.6", "5.7"),
+    "flat-curved": ("5.7", "5.9", "5.12"),
+    "hilly-curved": ("5.10", "5.12", "5.17"),
+}
+PARAMETERS = {
+    "Height (m)": "height",
+    "Width (m)": "width",
+    "Mass (kg)": "mass",
+    "Spring Constant (N/m)": "spring_constant",
+    "Number of Joints": "joints",
+}
+
+
+def design_cells(design: dict[str, Any] | None) -> dict[str, Any]:
+    """A design as the report's table rows (a sphere's width is its height, as printed)."""
+    if design is None:
+        return {}
+    cells = {label: design.get(key) for label, key in PARAMETERS.items()}
+    if design.get("primitive") == "sphere":
+        cells["Width (m)"] = design.get("height")
+    cells["Primitive Shapes"] = str(design.get("primitive", "")).capitalize()
+    return cells
+
+
+def standard_held_out(s: dict[str, Any]) -> float | None:
+    h = next((m["held_out"] for m in s["methods"].values() if m["held_out"]), None)
+    return None if h is None else h["standard"]
+
+
+def _num(v: Any, digits: int = 4) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    if isinstance(v, list):
+        return "-" if not v else (f"{_num(v[0])} - {_num(v[1])}" if v[0] != v[1] else _num(v[0]))
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.{digits}g}" if math.isfinite(v) else "failed"
+
+
+def _spread(values: list[float]) -> str:
+    finite = [v for v in values if v is not None and math.isfinite(v)]
+    if not finite:
+        return "-"
+    if len(finite) == 1:
+        return f"{finite[0]:.4g} (1 seed)"
+    q = stats.median_iqr(finite)
+    return f"{q.median:.4g} [{q.q1:.4g}, {q.q3:.4g}] ({len(finite)} seeds)"
+
+
+def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> list[str]:
+    final_t, range_t, fig = TABLES[name]
+    lines = [f"## {name} (report section {report['scenarios'][name]['section']})", ""]
+    lines += [
+        f"![learning curves, {name}](img/reproduction-{name}.png)",
+        "",
+        f"Best-so-far search objective per generation, median and IQR band over the "
+        f"finished seeds, the standard leg's search objective dashed (cf. the report's "
+        f"Fig. {fig}); the diamonds are the final designs' median held-out objective "
+        f"(the standard leg's: {_num(standard_held_out(s))}).",
+        "",
+    ]
+    lines += [
+        "| method | seeds | search objective [-] | standard, search [-] | held-out "
+        "objective [-] | standard, held-out [-] | seeds better / worse than standard, "
+        "held-out |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for method, label in METHODS.items():
+        m = s["methods"].get(method)
+        if m is None:
+            lines.append(f"| {label} | 0 | - | - | - | - | - |")
+            continue
+        h = m["held_out"]
+        held, standard, counts = "-", "-", "-"
+        if h:
+            held, standard = _spread(h["objective"]), _num(h["standard"])
+            if h["standard_ci"]:
+                standard += f" ± {_num((h['standard_ci'][1] - h['standard_ci'][0]) / 2, 2)}"
+            counts = f"{h['beats_standard']} / {h['loses_to_standard']}"
+        lines.append(
+            f"| {label} | {len(m['seeds'])} | {_spread(m['search_objective'])} | "
+            f"{_num(m['standard_objective'])} | {held} | {standard} | {counts} |"
+        )
+    lines += ["", f"Held-out: {VALIDATION_TEXT}", ""]
+    table = report["tables"][final_t]
+    lines += [
+        f"**First trial beside Table {final_t}** (report: one random start; ours: seed 0 "
+        "of each method, one random start shared by the three methods).",
+        "",
+        "| parameter | report: initial | report: REINFORCE | report: actor-critic | "
+        "report: hill climbing | ours: initial | ours: REINFORCE | ours: actor-critic | "
+        "ours: hill climbing |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    ours = {m: design_cells((s["methods"].get(m) or {}).get("first_trial")) for m in METHODS}
+    initial = design_cells(
+        next((v["initial_design"] for v in s["methods"].values() if 0 in v["seeds"]), None)
+    )
+    for row in table["rows"]:
+        p = row["parameter"]
+        lines.append(
+            f"| {p} | {_num(row['Initial Shape'])} | "
+            + " | ".join(_num(row[c]) for c in METHODS.values())
+            + f" | {_num(initial.get(p))} | "
+            + " | ".join(_num(ours[m].get(p)) for m in METHODS)
+            + " |"
+        )
+    table = report["tables"][range_t]
+    lines += [
+        "",
+        f"**Ranges over the starts beside Table {range_t}** (min - max; primitive "
+        "rows: how many final designs chose it; the report's counts sum to 10 for five "
+        "starts, unexplained in its text).",
+        "",
+        "| parameter | report: REINFORCE | report: actor-critic | report: hill climbing "
+        "| ours: REINFORCE | ours: actor-critic | ours: hill climbing |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row in table["rows"]:
+        p = row["parameter"]
+        ours_r = [(s["methods"].get(m) or {}).get("ranges", {}).get(p) for m in METHODS]
+        lines.append(
+            f"| {p} | "
+            + " | ".join(_num(row[c]) for c in METHODS.values())
+            + " | "
+            + " | ".join(_num(v) for v in ours_r)
+            + " |"
+        )
+    lines += [
+        "",
+        "**RL against hill climbing** (bootstrap 95 % CI of the median difference "
+        "over seeds, Mann-Whitney U, Cliff's delta; negative: the first is better):",
+        "",
+    ]
+    for kind in ("search", "held_out"):
+        for p in s["pairs"][kind]:
+            lines.append(f"- {p['sentence']}")
+    return lines + [""]
+
+
+PARTIAL = (
+    "partial: the study resumes where it stopped, seed 0 of every group first; every table "
+    "says how many seeds it holds"
+)
+VALIDATION_TEXT = (
+    "each final design and the standard leg on the same 32 episodes of the scenario's robust "
+    "variant (`examples/robust-*.yaml`, curved ones with the report's arc: other ground "
+    "friction and, on hills, another hill map per episode, start pose and gait phase, "
+    "payload, torque limits, sensor noise), never seen by the search; 'better / worse' counts "
+    "seeds whose paired 95 % CI of the difference lies below / above 0."
+)
+
+
+def transfer_section(entries: list[dict]) -> list[str]:
+    lines = [
+        "## Transfer: designs trained on straight paths, evaluated on curved ones",
+        "",
+        "The report's validation (its chapter 4) reruns the algorithm on curved paths and "
+        "prints no transfer score. Here every final design of a straight-path run is "
+        "re-evaluated on the curved scenario of the same ground, beside the standard leg "
+        "(deterministic scenarios: one episode each).",
+        "",
+        "| trained on | evaluated on | group | seeds | standard [-] | designs, median [-] "
+        "| median minus standard [-] | seeds better than standard |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for e in entries:
+        if e["test"].startswith("robust-"):
+            continue
+        objectives = [r["objective"] for r in e["runs"] if r["objective"] is not None]
+        med = statistics.median(objectives) if objectives else None
+        lines.append(
+            f"| {e['train']} | {e['test']} | {e['group']} | {len(e['runs'])} | "
+            f"{_num(e['standard']['objective'])} | {_num(med)} | "
+            f"{_num(e['median_minus_standard'])} | {e['beats_standard']} of "
+            f"{len(e['runs'])} |"
+        )
+    return lines + [""]
+
+
+def eq33_section(eq: dict[str, Any] | None) -> list[str]:
+    lines = ["## Eq. 3.3 in place of Eq. 3.1 (report Fig. 5.6, actor-critic, flat-straight)", ""]
+    if not eq:
+        return lines + ["No Eq. 3.3 run has finished yet.", ""]
+    lines += [
+        "![learning curves, Eq. 3.3](img/reproduction-flat-straight-eq3_3.png)",
+        "",
+        f"Actor-critic with 0.025 x CoT + 1.0 x Eq. 3.3 normalised deviation, "
+        f"{len(eq['seeds'])} seeds (the report states no weight for Eq. 3.3; 1.0 is "
+        "kept). Its search objective is on another scale than Eq. 3.1's, so both "
+        "variants are compared on the held-out Eq. 3.1 objective:",
+        "",
+    ]
+    if eq.get("pair"):
+        lines += [
+            f"- {eq['pair']['sentence']}",
+            f"- most common primitive and joints: {eq['choices']}",
+        ]
+    return lines + [""]
+
+
+def claims_section(rows: list[dict[str, Any]]) -> list[str]:
+    lines = [
+        "## The report's claims",
+        "",
+        "| claim (report's words, where) | verdict | rule | measurement |",
+        "|---|---|---|---|",
+    ]
+    for c in rows:
+        quote = c["quote"].replace("|", "/")
+        lines.append(
+            f'| {c["statement"]} ("{quote}", {c["where"]}) | **{c["verdict"]}** | '
+            f"{c['rule']} | {c['measured'] or '-'} |"
+        )
+    return lines + [""]
+
+
+def write_document(numbers: dict[str, Any], out: Path) -> Path:
+    report = json.loads((ROOT / "docs/data/report-numbers.json").read_text())
+    st = numbers["study"]
+    state = "complete" if st["finished"] == st["runs"] else PARTIAL
+    lines = [
+        "# Reproducing the report's experiments",
+        "",
+        "Generated by `python bench/reproduction.py` from the study "
+        f"`roachevo study {st['file']}`; numbers in "
+        "[reproduction.json](reproduction.json), the report's own numbers in "
+        "[data/report-numbers.json](data/report-numbers.json) (quoted verbatim).",
+        "",
+        f"**Status: {st['finished']} of {st['runs']} runs finished** ({state}). "
+        f"Study wall time so far: {st['wall_time_h']:.2f} h over {st['sessions']} "
+        f"session(s) on a 2-core machine with 2 workers; sum of the finished runs' "
+        f"generation times: {st['run_hours']:.2f} h.",
+        "",
+        "Settings: the report's four scenarios (`examples/{flat,hilly}-{straight,curved}"
+        ".yaml`), 800 control steps of 3 ms, G = 50 generations of 16 x 4 designs, "
+        "objective 0.025 x CoT (Eq. 3.2) + 1.0 x deviation (Eq. 3.1), a random start per "
+        "seed, shared by the three methods of that seed. The report prints no objective, "
+        "deviation or CoT values (only designs), so objectives here have no report "
+        "counterpart; its designs do, and its claims.",
+        "",
+    ]
+    lines += claims_section(numbers["claims"])
+    for name in SCENARIOS:
+        lines += scenario_section(name, numbers["scenarios"][name], report)
+    lines += [
+        "## Held-out validation, all scenarios",
+        "",
+        "![held-out minus standard](img/reproduction-held-out.png)",
+        "",
+        f"Held-out: {VALIDATION_TEXT}",
+        "",
+    ]
+    lines += eq33_section(numbers.get("eq3_3"))
+    lines += transfer_section(numbers["transfers"])
+    lines += [
+        "## What cannot be compared",
+        "",
+        "- The report's tip sizes (0.036-0.56 m) exceed its own 15 cm robot; ours are "
+        "bounded by the 25 % leg-volume constraint, so sizes compare in direction (flat "
+        "vs hilly, method vs method), not in value.",
+        "- The report's population and iterations per generation are not stated; 16 x 4 "
+        "is ours (docs/method.md).",
+        "- Spring constants are printed in N/m in the report; the joints are hinges, "
+        "ours are in N m/rad.",
+        "",
+    ]
+    path = out / "reproduction.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
