@@ -1,10 +1,10 @@
 """The report's claims, each answered from the reproduction's numbers by a fixed rule.
 
 Every claim of ``docs/data/report-numbers.json`` gets a verdict: ``reproduced``, ``not
-reproduced``, ``not testable yet`` (too few finished starts: a claim about choices needs
-``MIN_SEEDS``, a comparison 2 per side), ``measured`` (the report gives no number to hold the
-measurement against) or ``not testable`` (a judgement, a picture, a hypothesis). The rule and
-the measurement travel with the verdict into the document. Used by ``bench/reproduction.py``.
+reproduced``, ``not testable yet`` (too few finished starts: a claim about choices, and each
+side of a comparison, needs ``MIN_SEEDS``), ``measured`` (the report gives no number to hold
+the measurement against) or ``not testable`` (a judgement, a picture, a hypothesis). The rule
+and the measurement travel with the verdict into the document. Used by ``bench/reproduction.py``.
 """
 
 from __future__ import annotations
@@ -73,10 +73,11 @@ def verdict_of(holds: bool, enough: bool) -> str:
 
 def pairs_verdict(pairs: list[dict[str, Any]]) -> tuple[str, str]:
     """'reproduced' when every pair has a CI below 0 (a better); 'not reproduced' when each
-    pair has a CI and one is within noise or reversed; else 'not testable yet'."""
-    tested = [p for p in pairs if p.get("ci")]
+    pair has a CI over at least ``MIN_SEEDS`` seeds a side and one is within noise or
+    reversed; else 'not testable yet'."""
+    tested = [p for p in pairs if p.get("ci") and min(p["n_a"], p["n_b"]) >= MIN_SEEDS]
     if not pairs or len(tested) < len(pairs):
-        return "not testable yet", "fewer than 2 finished seeds per method somewhere"
+        return "not testable yet", f"fewer than {MIN_SEEDS} finished seeds per method somewhere"
     better = [p for p in tested if p["ci"]["high"] < 0]
     if len(better) == len(tested):
         return "reproduced", f"all {len(tested)} comparisons favour it beyond noise"
@@ -218,7 +219,7 @@ def _hilly_larger(keys: tuple[str, ...]) -> Callable[[dict, dict], Claim]:
                 ]
 
             hilly, flat = values(HILLY), values(FLAT)
-            if min(len(hilly), len(flat)) < 2:
+            if min(len(hilly), len(flat)) < 2 * MIN_SEEDS:  # 2 methods x MIN_SEEDS starts
                 verdicts.append("not testable yet")
                 continue
             p = pair("hilly", hilly, "flat", flat, key)
@@ -256,14 +257,14 @@ def _primitive_beats(other: str) -> Callable[[dict, dict], Claim]:
                         spheres.append(v)
                     elif d["primitive"] == other:
                         others.append(v)
-            if min(len(spheres), len(others)) < 2:
+            if min(len(spheres), len(others)) < MIN_SEEDS:
                 rows.append(f"{name}: {len(spheres)} sphere and {len(others)} {other} designs")
                 continue
             p = pair("sphere", spheres, other, others, "held-out objective")
             rows.append(f"{name}: {short(p)}")
             verdicts.append(p["ci"] is not None and p["ci"]["high"] < 0)
         verdict = (
-            "not testable yet (fewer than 2 designs of a shape in every scenario)"
+            f"not testable yet (fewer than {MIN_SEEDS} designs of a shape in every scenario)"
             if not verdicts
             else "reproduced"
             if all(verdicts)
@@ -271,7 +272,7 @@ def _primitive_beats(other: str) -> Callable[[dict, dict], Claim]:
         )
         rule = (
             f"final designs (all methods) with sphere tips vs with {other} tips, "
-            f"{HELD_OUT}, in each scenario with at least 2 of each"
+            f"{HELD_OUT}, in each scenario with at least {MIN_SEEDS} of each"
         )
         return verdict, rule, "; ".join(rows)
 
@@ -285,9 +286,9 @@ def cylinders_denser(scen: dict, _: dict) -> Claim:
     all_designs = [d for n in scen for d in _designs(scen, (n,), tuple(METHODS))]
     cyl = [density(d) for d in all_designs if d["primitive"] == "cylinder"]
     sph = [density(d) for d in all_designs if d["primitive"] == "sphere"]
-    if min(len(cyl), len(sph)) < 2:
+    if min(len(cyl), len(sph)) < MIN_SEEDS:
         return (
-            "not testable yet (fewer than 2 cylinder or sphere designs)",
+            f"not testable yet (fewer than {MIN_SEEDS} cylinder or sphere designs)",
             "tip density of cylinder vs sphere final designs",
             f"{len(cyl)} cylinder, {len(sph)} sphere designs",
         )
@@ -387,13 +388,10 @@ def eq33_similar(_: dict, numbers: dict) -> Claim:
     if not eq or not eq.get("pair"):
         return "not testable yet", rule, "the Eq. 3.3 runs have not finished"
     p, same = eq["pair"], eq["same_choices"]
-    verdict = (
-        "reproduced"
-        if p.get("within_noise") and same
-        else "not reproduced"
-        if p.get("ci")
-        else "not testable yet"
-    )
+    if not p.get("ci") or min(p["n_a"], p["n_b"]) < MIN_SEEDS:
+        verdict = f"not testable yet (fewer than {MIN_SEEDS} finished starts a side)"
+    else:
+        verdict = "reproduced" if p["within_noise"] and same else "not reproduced"
     return (
         verdict,
         rule,
