@@ -123,9 +123,12 @@ def majority(counts: dict[Any, int]) -> Any:
     return winners[0] if len(winners) == 1 and best > 0 else None
 
 
-def _counts_text(counts: dict[Any, int]) -> str:
+def _counts_text(counts: dict[Any, int], key: str) -> str:
+    """``cube: 2, sphere: 1`` or ``0 joints: 1, 1 joint: 2``."""
     items = sorted(counts.items(), key=lambda kv: str(kv[0]))
-    return ", ".join(f"{k} {v}" for k, v in items) or "none"
+    if key == "joints":
+        return ", ".join(f"{k} joint{'' if k == 1 else 's'}: {v}" for k, v in items) or "none"
+    return ", ".join(f"{k}: {v}" for k, v in items) or "none"
 
 
 # -- one function per claim (or pair of claims read from one measurement) -----------------------
@@ -193,7 +196,7 @@ def _choice(key: str, want: Any, methods: tuple[str, ...]) -> Callable[[dict, di
             for m in methods:
                 designs = _designs(scen, (name,), (m,))
                 counts = counts_of(designs, key)
-                rows.append(f"{name} {METHODS[m]}: {_counts_text(counts)}")
+                rows.append(f"{name} {METHODS[m]}: {_counts_text(counts, key)}")
                 holds &= majority(counts) == want
                 enough &= len(designs) >= MIN_SEEDS
         who = "both RL methods'" if methods == RL else "hill climbing's"

@@ -70,9 +70,11 @@ def _spread(values: list[float]) -> str:
 
 
 def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> list[str]:
+    """One scenario: curves, results, the report's tables beside ours, the comparisons."""
     final_t, range_t, fig = TABLES[name]
-    lines = [f"## {name} (report section {report['scenarios'][name]['section']})", ""]
-    lines += [
+    lines = [
+        f"## {name} (report section {report['scenarios'][name]['section']})",
+        "",
         f"![learning curves, {name}](img/reproduction-{name}.png)",
         "",
         f"Best-so-far search objective per generation, median and IQR band over the "
@@ -81,7 +83,22 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
         f"(the standard leg's: {_num(standard_held_out(s))}).",
         "",
     ]
+    lines += results_table(s) + ["", f"Held-out: {VALIDATION_TEXT}", ""]
+    lines += first_trial_table(s, final_t, report["tables"][final_t])
+    lines += ranges_table(s, range_t, report["tables"][range_t])
     lines += [
+        "",
+        "**RL against hill climbing** (bootstrap 95 % CI of the median difference "
+        "over seeds, Mann-Whitney U, Cliff's delta; negative: the first is better):",
+        "",
+    ]
+    lines += [f"- {p['sentence']}" for kind in ("search", "held_out") for p in s["pairs"][kind]]
+    return lines + [""]
+
+
+def results_table(s: dict[str, Any]) -> list[str]:
+    """Per method: the search and held-out objectives over seeds, beside the standard's."""
+    lines = [
         "| method | seeds | search objective [-] | standard, search [-] | held-out "
         "objective [-] | standard, held-out [-] | seeds better / worse than standard, "
         "held-out |",
@@ -103,10 +120,13 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
             f"| {label} | {len(m['seeds'])} | {_spread(m['search_objective'])} | "
             f"{_num(m['standard_objective'])} | {held} | {standard} | {counts} |"
         )
-    lines += ["", f"Held-out: {VALIDATION_TEXT}", ""]
-    table = report["tables"][final_t]
-    lines += [
-        f"**First trial beside Table {final_t}** (report: one random start; ours: seed 0 "
+    return lines
+
+
+def first_trial_table(s: dict[str, Any], number: str, table: dict[str, Any]) -> list[str]:
+    """The report's first trial (Table 5.1 style) beside seed 0 of each method."""
+    lines = [
+        f"**First trial beside Table {number}** (report: one random start; ours: seed 0 "
         "of each method, one random start shared by the three methods).",
         "",
         "| parameter | report: initial | report: REINFORCE | report: actor-critic | "
@@ -120,17 +140,17 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     )
     for row in table["rows"]:
         p = row["parameter"]
-        lines.append(
-            f"| {p} | {_num(row['Initial Shape'])} | "
-            + " | ".join(_num(row[c]) for c in METHODS.values())
-            + f" | {_num(initial.get(p))} | "
-            + " | ".join(_num(ours[m].get(p)) for m in METHODS)
-            + " |"
-        )
-    table = report["tables"][range_t]
-    lines += [
+        theirs = [_num(row["Initial Shape"]), *(_num(row[c]) for c in METHODS.values())]
+        mine = [_num(initial.get(p)), *(_num(ours[m].get(p)) for m in METHODS)]
+        lines.append(f"| {p} | " + " | ".join(theirs + mine) + " |")
+    return lines
+
+
+def ranges_table(s: dict[str, Any], number: str, table: dict[str, Any]) -> list[str]:
+    """The report's ranges over five starts (Table 5.3 style) beside ours."""
+    lines = [
         "",
-        f"**Ranges over the starts beside Table {range_t}** (min - max; primitive "
+        f"**Ranges over the starts beside Table {number}** (min - max; primitive "
         "rows: how many final designs chose it; the report's counts sum to 10 for five "
         "starts, unexplained in its text).",
         "",
@@ -140,24 +160,10 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     ]
     for row in table["rows"]:
         p = row["parameter"]
-        ours_r = [(s["methods"].get(m) or {}).get("ranges", {}).get(p) for m in METHODS]
-        lines.append(
-            f"| {p} | "
-            + " | ".join(_num(row[c]) for c in METHODS.values())
-            + " | "
-            + " | ".join(_num(v) for v in ours_r)
-            + " |"
-        )
-    lines += [
-        "",
-        "**RL against hill climbing** (bootstrap 95 % CI of the median difference "
-        "over seeds, Mann-Whitney U, Cliff's delta; negative: the first is better):",
-        "",
-    ]
-    for kind in ("search", "held_out"):
-        for p in s["pairs"][kind]:
-            lines.append(f"- {p['sentence']}")
-    return lines + [""]
+        mine = [(s["methods"].get(m) or {}).get("ranges", {}).get(p) for m in METHODS]
+        cells = [_num(row[c]) for c in METHODS.values()] + [_num(v) for v in mine]
+        lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    return lines
 
 
 PARTIAL = (
