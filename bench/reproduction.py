@@ -314,6 +314,22 @@ def held_out_figure(numbers: dict[str, Any], out: Path) -> Path:
     return out
 
 
+def compact(value: Any) -> Any:
+    """The numbers for ``reproduction.json``: floats to 6 significant digits, and without the
+    held-out episode seeds (``derive_seed(run seed, VALIDATION, e)``, e = 0..31)."""
+    if isinstance(value, float):
+        return float(f"{value:.6g}")
+    if isinstance(value, dict):
+        return {k: compact(v) for k, v in value.items() if k != "seeds" or not _long(v)}
+    if isinstance(value, list | tuple):
+        return [compact(v) for v in value]
+    return value
+
+
+def _long(value: Any) -> bool:
+    return isinstance(value, list) and len(value) > 8 and all(isinstance(v, int) for v in value)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("study", nargs="?", default=str(ROOT / "examples/study-report.yaml"))
@@ -358,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     held_out_figure(numbers, out / "img" / "reproduction-held-out.png")
     (out / "reproduction.json").write_text(
-        json.dumps(stats.json_ready(numbers), indent=1, allow_nan=False) + "\n"
+        json.dumps(compact(stats.json_ready(numbers)), indent=1, allow_nan=False) + "\n"
     )
     print(write_document(numbers, out))
     return 0

@@ -83,12 +83,14 @@ def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) 
         print_json(data)
         return
     table = Table(title=f"study {loaded.study.name}: {len(planned)} runs -> {data['directory']}")
-    for column in ("run", "scenario", "levels", "seed", "state", "episodes", "estimate [h]"):
+    columns = ("run", "scenario", "optimiser", "levels", "seed", "state", "episodes")
+    for column in (*columns, "estimate [h]"):
         table.add_column(column, justify="right" if column in ("seed", "episodes") else "left")
     for row in rows:
         table.add_row(
             row["name"],
             row["scenario"],
+            row["optimiser"],
             ", ".join(row["levels"].values()),
             str(row["seed"]),
             row["state"],
