@@ -24,7 +24,7 @@ from roachevo.spec.geometry import c_leg_volume, spoke_volume, tip_volume
 from roachevo.spec.loader import load_text, spec_hash
 from roachevo.spec.model import Spec
 
-from .conftest import ROOT, run_rows
+from .conftest import EXAMPLES, ROOT, run_rows
 
 CODESIGN = """
 version: 1
@@ -279,7 +279,7 @@ def test_the_json_schema_lists_every_catalogue_gene() -> None:
 
 
 def test_genes_of_every_example_decode_to_feasible_designs() -> None:
-    for path in sorted((ROOT / "examples").glob("*.yaml")):
+    for path in EXAMPLES:  # the spec examples (study files are checked in test_study.py)
         spec = load_text(path.read_text(), str(path)).spec
         space = DesignSpace.of(spec)
         rng = np.random.default_rng(0)

@@ -132,7 +132,7 @@ def test_bad_study_lists_every_problem_with_its_line(tmp_path: Path) -> None:
         f"""version: 1
 name: bad
 scenarios:
-  flat: {{spec: {ROOT}/examples/flat-straight.yaml, sett: {{}}}}
+  flat: {{sett: {{}}, spec: {ROOT}/examples/flat-straight.yaml}}
 grids:
   - scenarios: [flat]
     axes: {{optimiser: {{hc: {{optimiser.kind: hill_climb}}}}}}
@@ -144,7 +144,7 @@ grids:
         load_study(path)
     lines = [str(p) for p in info.value.problems]
     assert lines == [
-        "scenarios.flat.sett (line 4, column 56): unknown key 'sett' (did you mean 'set'?)",
+        "scenarios.flat.sett (line 4, column 10): unknown key 'sett' (did you mean 'set'?)",
         "grids.0.seeds (line 6, column 5): required field is missing",
         "grids.0.seed (line 8, column 5): unknown key 'seed' (did you mean 'seeds'?)",
     ]

@@ -138,9 +138,14 @@ class Study(SpecModel):
     description: str = Field("", max_length=10_000, description="Free text for humans.")
     output: str = Field("studies", min_length=1, description="Directory of studies.")
     set: Overrides = Field(default_factory=dict, description="Overrides of every run.")
-    scenarios: dict[Name, StudyScenario] = Field(min_length=1)
-    grids: list[Grid] = Field(min_length=1)
-    transfer: list[Transfer] = Field(default_factory=list)
+    scenarios: dict[Name, StudyScenario] = Field(
+        min_length=1, description="Scenario name -> its base spec and overrides."
+    )
+    grids: list[Grid] = Field(min_length=1, description="Grids of runs; every point is a run.")
+    transfer: list[Transfer] = Field(
+        default_factory=list,
+        description="Final designs of a scenario's groups re-evaluated on another scenario.",
+    )
 
 
 def _unknown_scenarios(study: Study, doc: Document) -> list[SpecProblem]:
