@@ -83,8 +83,9 @@ def _kill_mid_batch(
         left = [(p, _cmdline(p)[:60]) for p, t in kids.items() if _alive(p, t)]
         assert not left, f"processes outlived the run by {GRACE_S} s: {left}"
         if sig != signal.SIGKILL:
-            assert run.returncode == 128 + sig, stderr
-            assert b"Traceback" not in stderr, stderr
+            text = stderr.decode(errors="replace")  # whole, so a C++ abort shows its "At:"
+            assert run.returncode == 128 + sig, text
+            assert "Traceback" not in text, text
     finally:
         if run.poll() is None:
             run.kill()
