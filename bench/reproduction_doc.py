@@ -8,7 +8,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from reproduction_claims import METHODS
+from reproduction_claims import METHODS, MIN_SEEDS
 
 from roachevo.report import stats
 
@@ -92,8 +92,20 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
         "over seeds, Mann-Whitney U, Cliff's delta; negative: the first is better):",
         "",
     ]
-    lines += [f"- {p['sentence']}" for kind in ("search", "held_out") for p in s["pairs"][kind]]
+    lines += [_pair_line(p) for kind in ("search", "held_out") for p in s["pairs"][kind]]
     return lines + [""]
+
+
+def _pair_line(p: dict[str, Any]) -> str:
+    """A comparison's sentence once each side has ``MIN_SEEDS`` finished starts; before
+    that no verdict, not even "better" (a difference of one or two seeds has no error bar
+    worth the name)."""
+    if min(p["n_a"], p["n_b"]) < MIN_SEEDS:
+        return (
+            f"- {p['a']} vs {p['b']} on the {p['objective']}: not compared yet "
+            f"({p['n_a']} and {p['n_b']} finished starts; {MIN_SEEDS} each are needed)"
+        )
+    return f"- {p['sentence']}"
 
 
 def results_table(s: dict[str, Any]) -> list[str]:
@@ -221,7 +233,7 @@ def eq33_section(eq: dict[str, Any] | None) -> list[str]:
     ]
     if eq.get("pair"):
         lines += [
-            f"- {eq['pair']['sentence']}",
+            _pair_line(eq["pair"]),
             f"- most common primitive and joints: {eq['choices']}",
         ]
     return lines + [""]

@@ -146,11 +146,11 @@ class ProgressDisplay:
         if not self._plain:
             return
         now = self._clock()
-        line = f"{self._head()}, {status}, elapsed {_clock_text(now - self._started)}"
+        line = f"{self._head()}, {status}, elapsed {clock_text(now - self._started)}"
         gens = done - self._first_done
         if gens > 0:
             eta = (now - self._run_started) / gens * max(self._total - done, 0)
-            line += f", eta {_clock_text(eta)}"
+            line += f", eta {clock_text(eta)}"
         due = self._last_line is None or now - self._last_line >= self._interval
         if due or done >= self._total:
             self._print(line, now)
@@ -162,7 +162,7 @@ class ProgressDisplay:
             return
         self._flush()
         now = self._clock()
-        line = f"{self._head()}, {status}, elapsed {_clock_text(now - self._started)}"
+        line = f"{self._head()}, {status}, elapsed {clock_text(now - self._started)}"
         self._print(line, now, generation=False)
 
     def _head(self) -> str:
@@ -179,6 +179,6 @@ class ProgressDisplay:
         self._console.print(line, markup=False, highlight=False, soft_wrap=True)
 
 
-def _clock_text(seconds: float) -> str:
+def clock_text(seconds: float) -> str:
     """``H:MM:SS``, as the bar's elapsed and remaining columns show time."""
     return str(datetime.timedelta(seconds=max(int(seconds), 0)))

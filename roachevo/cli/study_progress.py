@@ -18,7 +18,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from roachevo.cli.console import err
-from roachevo.cli.progress import _clock_text
+from roachevo.cli.progress import clock_text
 from roachevo.evolve.events import EvaluationsDone, Event, GenerationFinished, RunStarted
 
 PLAIN_INTERVAL = 30.0  # least wall time between two plain progress lines [s]
@@ -134,11 +134,9 @@ class StudyDisplay:
     def _eta_text(self) -> str:
         elapsed = self._clock() - self._started
         if self._done <= 0:
-            return f"elapsed {_clock_text(elapsed)}"
+            return f"elapsed {clock_text(elapsed)}"
         left = max(self._todo - self._done, 0.0)
-        return (
-            f"elapsed {_clock_text(elapsed)}, study eta {_clock_text(elapsed * left / self._done)}"
-        )
+        return f"elapsed {clock_text(elapsed)}, study eta {clock_text(elapsed * left / self._done)}"
 
     def _line(self, text: str, force: bool = False) -> None:
         if not self._plain:
