@@ -270,12 +270,17 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path) -> None:
         assert f"## {heading} (report section" in text
         assert (out / "img" / f"reproduction-{heading}.png").stat().st_size > 10_000
     assert "beside Table 5.1" in text and "beside Table 5.12" in text
+    assert "**In short.** 24 final designs (3 methods x 4 scenarios" in text
     numbers = json.loads((out / "reproduction.json").read_text())
     ids = {c["id"] for c in numbers["claims"]}
     assert {"rl_beats_hill_climbing", "spheres_preferred", "one_joint_per_leg"} <= ids
     assert {"hilly_big_heavy_tips", "flat_soft_springs", "eq33_similar"} <= ids
     verdicts = {c["id"]: c["verdict"] for c in numbers["claims"]}
     assert verdicts["spheres_preferred"].startswith("not testable yet")  # 2 starts < 3
+    assert "**What the searches tried**" in text and "Tried by the searches: " in text
+    tried = numbers["scenarios"]["hilly-curved"]["explored"]["reinforce"]
+    shapes, joints = (sum(c["evaluations"] for c in tried[k].values()) for k in tried)
+    assert shapes == joints == 2 * 2  # population 2 x 1 iteration x 1 generation x 2 seeds
     methods = numbers["scenarios"]["hilly-curved"]["methods"]
     assert set(methods) == {"reinforce", "actor_critic", "hill_climb"}
     for method in methods.values():
@@ -293,3 +298,43 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path) -> None:
         "flat-straight-hill_climb",
         "flat-straight-eq3_3-actor_critic",
     }
+
+
+def test_in_short_counts_every_final_design_and_verdict(monkeypatch) -> None:
+    """The page's summary paragraph: designs below the standard on their search episode,
+    held-out verdicts, shapes, joints and claim verdicts, counted from the numbers."""
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    from reproduction_doc import in_short
+
+    def method(search: list[float], verdicts: list[str], shapes: list[str]) -> dict:
+        designs = [{"primitive": p, "joints": i % 2} for i, p in enumerate(shapes)]
+        paired = [{"verdict": v} for v in verdicts]
+        return {
+            "designs": designs,
+            "search_objective": search,
+            "standard_objective": 0.35,
+            "held_out": {"paired": paired},
+        }
+
+    numbers = {
+        "scenarios": {
+            "flat-straight": {
+                "methods": {
+                    "reinforce": method([0.34, 0.36], ["better", "worse"], ["cube", "sphere"]),
+                    "hill_climb": method([0.30], ["within noise"], ["cube"]),
+                }
+            }
+        },
+        "claims": [
+            {"statement": "A holds.", "verdict": "reproduced"},
+            {"statement": "B holds.", "verdict": "not testable yet (fewer than 3 starts)"},
+            {"statement": "C holds.", "verdict": "not reproduced"},
+        ],
+    }
+    text = in_short(numbers)
+    assert text.startswith("3 final designs (")
+    assert "2 end below the standard leg" in text
+    assert "1 better, 1 worse, 1 within noise" in text
+    assert "Shapes: 2 cubes, 1 spheres. Joints per leg: 0: 2, 1: 1." in text
+    assert "Claims: 1 not reproduced; 1 not testable yet; 1 reproduced." in text
+    assert text.endswith("Reproduced: A holds. Not reproduced: C holds.")

@@ -26,6 +26,7 @@ ray = pytest.importorskip("ray")
 
 from typer.testing import CliRunner  # noqa: E402
 
+from roachevo.backends.base import BackendError  # noqa: E402
 from roachevo.backends.ray_backend import RayBackend  # noqa: E402
 from roachevo.backends.registry import make_backend  # noqa: E402
 from roachevo.backends.serial import SerialBackend  # noqa: E402
@@ -165,7 +166,7 @@ def _timeless(results: list[Evaluation]) -> list[Evaluation]:
 def test_missing_ray_extra_is_named(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now fails
     monkeypatch.delitem(sys.modules, "roachevo.backends.ray_backend")
-    with pytest.raises(ValueError, match=r"needs the ray extra: pip install 'roachevo\[ray\]'"):
+    with pytest.raises(BackendError, match=r"needs the ray extra: pip install 'roachevo\[ray\]'"):
         make_backend(_spec("evaluation.backend=ray"))
 
 

@@ -120,6 +120,44 @@ def test_resume_extends_a_finished_run(reference: Path, tmp_path: Path) -> None:
     assert refused.exit_code == 2 and "at least 4" in refused.stderr
 
 
+def test_a_checkpoint_another_version_wrote_is_one_line_not_a_traceback(
+    reference: Path, tmp_path: Path
+) -> None:
+    """A verified checkpoint whose loop snapshot has an unknown version (as a later roachevo
+    might write): resume names the file in one line and exits 2."""
+    from roachevo.store.checkpoint import read_checkpoint, save_checkpoint
+
+    copy = tmp_path / "other-version"
+    subprocess.run(["cp", "-r", str(reference), str(copy)], check=True)
+    spec_hash = json.loads((copy / "manifest.json").read_text())["spec_hash"]
+    path = copy / "checkpoint.pt"
+    generation, state = read_checkpoint(path, spec_hash)
+    state["version"] = 99
+    prev = copy / "checkpoint.prev.pt"
+    save_checkpoint(path, prev, spec_hash=spec_hash, generation=generation, state=state)
+    result = run_cli("resume", str(copy), "--generations", "5")
+    assert result.exit_code == 2, result.stderr
+    assert "checkpoint.pt: does not restore (ValueError: unknown loop snapshot version 99)" in (
+        result.stderr
+    )
+    assert "Traceback" not in result.stderr
+
+
+def test_a_bug_keeps_its_traceback(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Only the project's own errors (store, spec, backend, reference point) become one-line
+    messages; a ValueError from a bug is not dressed up as a user's mistake."""
+    from roachevo.evolve.loop import Evolution
+
+    def broken(self: object, total: int) -> None:
+        raise ValueError("a bug")
+
+    monkeypatch.setattr(Evolution, "run", broken)
+    result = run_cli("run", QUICK, "--runs-dir", str(tmp_path), *SMALL)
+    assert isinstance(result.exception, ValueError) and str(result.exception) == "a bug"
+    manifest = json.loads((tmp_path / "quickstart" / "manifest.json").read_text())
+    assert manifest["status"] == "failed" and manifest["message"] == "ValueError: a bug"
+
+
 def test_resume_refuses_an_edited_spec_and_non_runs(reference: Path, tmp_path: Path) -> None:
     copy = tmp_path / "edited"
     subprocess.run(["cp", "-r", str(reference), str(copy)], check=True)

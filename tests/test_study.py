@@ -428,3 +428,37 @@ def test_study_display_weighs_the_eta_by_each_scenarios_cost(tmp_path: Path) -> 
     display.run(planned[1])
     assert out.getvalue().splitlines()[-1].startswith("[2/2] hilly-straight-hill_climb-s0")
     display.close()
+
+
+def test_a_running_session_records_its_wall_time_as_generations_finish(tmp_path: Path) -> None:
+    """study.json's session time is written after a finished generation at most every 30 s,
+    so a SIGKILLed session keeps about all its time, not only up to its last finished run."""
+    import json
+
+    from roachevo.runs.study import RECORD_EVERY_S, Session, StudyOutcome, _Recorded
+
+    from .test_progress_plain import finished as gen_finished
+
+    now = [100.0]
+    session = Session(tmp_path, lambda: now[0], todo=3)
+    seen: list[object] = []
+
+    class Display:
+        def __enter__(self) -> Display:
+            return self
+
+        def __exit__(self, *exc: object) -> None:
+            return None
+
+        def __call__(self, event: object) -> None:
+            seen.append(event)
+
+    def wall() -> float:
+        return json.loads((tmp_path / "study.json").read_text())["wall_time_s"]
+
+    with _Recorded(Display(), session, StudyOutcome()) as run:
+        for t, expected in ((10.0, 0.0), (RECORD_EVERY_S + 1, 31.0), (40.0, 31.0), (62.0, 62.0)):
+            now[0] = 100.0 + t
+            run(gen_finished(1))
+            assert wall() == expected, t
+    assert len(seen) == 4  # every event still reaches the display

@@ -24,6 +24,11 @@ from roachevo.spec.model import Spec
 SCENARIO_CACHE = 4  # scenarios of other specs a worker keeps (a study's runs share workers)
 
 
+class BackendError(RuntimeError):
+    """A backend cannot evaluate: its workers died, a cluster is unreachable or refuses the
+    job, or an extra is missing. The message is for the user; the CLI prints it as one line."""
+
+
 class ScenarioCache:
     """A worker's scenarios: its own, built from the spec it started with, and those of
     the last :data:`SCENARIO_CACHE` other specs its jobs carried (by their JSON)."""

@@ -18,7 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from roachevo.backends import pool
-from roachevo.backends.base import Backend, ScenarioCache
+from roachevo.backends.base import Backend, BackendError, ScenarioCache
 from roachevo.design.record import Design
 from roachevo.sim.episode import EpisodeResult, run_episode
 from roachevo.sim.evaluate import EpisodeJob, slim
@@ -68,7 +68,7 @@ class ProcessBackend(Backend):
             except BrokenProcessPool:
                 self.close()
                 if attempt == MAX_RETRIES:
-                    raise RuntimeError(
+                    raise BackendError(
                         f"worker processes died {MAX_RETRIES + 1} times in a row; "
                         "out of memory, or a crash in the simulator?"
                     ) from None

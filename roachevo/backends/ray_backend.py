@@ -35,7 +35,7 @@ from typing import Any
 import ray
 
 import roachevo
-from roachevo.backends.base import Backend, ScenarioCache
+from roachevo.backends.base import Backend, BackendError, ScenarioCache
 from roachevo.backends.reaper import Reaper
 from roachevo.design.record import Design
 from roachevo.sim.episode import EpisodeResult, run_episode
@@ -109,18 +109,18 @@ class RayBackend(Backend):
             infos = ray.get([a.info.remote() for a in self._actors], timeout=STARTUP_TIMEOUT_S)
         except ray.exceptions.GetTimeoutError:
             cpus = int(ray.cluster_resources().get("CPU", 0))
-            raise RuntimeError(
+            raise BackendError(
                 f"not all {self.workers} Ray workers started within {STARTUP_TIMEOUT_S:.0f} s"
                 f" (the cluster has {cpus} CPUs); lower evaluation.workers or add nodes"
             ) from None
         except ray.exceptions.RayActorError as exc:
-            raise RuntimeError(
+            raise BackendError(
                 f"Ray workers could not start the evaluator ({_cause(exc)}); "
                 f"is roachevo {roachevo.__version__} installed on every node?"
             ) from None
         versions = {version for _, version in infos}
         if versions != {roachevo.__version__}:
-            raise RuntimeError(
+            raise BackendError(
                 f"Ray workers run roachevo {', '.join(sorted(versions))} but this process runs "
                 f"{roachevo.__version__}; install the same version on every node"
             )
@@ -159,7 +159,7 @@ class RayBackend(Backend):
         try:
             result: EpisodeResult = ray.get(ref)
         except ray.exceptions.RayActorError as exc:
-            raise RuntimeError(
+            raise BackendError(
                 f"episode {index} of the batch: its Ray worker died {TASK_RETRIES + 1} times "
                 f"({_first_line(exc)}); out of memory, a crash in the simulator, or lost nodes?"
             ) from None
@@ -228,7 +228,7 @@ def _init(address: str | None, workers: int | None) -> None:
             transient = address.startswith("ray://") and "Initialization failure" in str(exc)
             if not transient or attempt == CONNECT_ATTEMPTS - 1:
                 hint = _connection_hint(exc)
-                raise RuntimeError(f"evaluation.address {address!r}: {hint}") from None
+                raise BackendError(f"evaluation.address {address!r}: {hint}") from None
 
 
 def _notices_on_stderr() -> None:
@@ -277,7 +277,7 @@ def _check_reachable(address: str) -> None:
         return
     host, sep, port = target.rpartition(":")
     if not sep or not port.isdigit():
-        raise ValueError(
+        raise BackendError(
             f"evaluation.address {address!r}: expected 'auto', 'ray://host:port' or 'host:port'"
         )
     try:
@@ -285,7 +285,7 @@ def _check_reachable(address: str) -> None:
             pass
     except OSError as exc:
         reason = exc.strerror or str(exc) or type(exc).__name__
-        raise RuntimeError(
+        raise BackendError(
             f"evaluation.address {address!r}: cannot reach a Ray cluster at {target} ({reason}); "
             "start one with `ray start --head` or fix the address"
         ) from None

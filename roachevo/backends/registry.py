@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from roachevo.backends.base import Backend
+from roachevo.backends.base import Backend, BackendError
 from roachevo.backends.pool import default_workers
 from roachevo.spec.model import Spec
 
@@ -37,7 +37,7 @@ def _ray_backend(spec: Spec, workers: int | None) -> Backend:
     except ModuleNotFoundError as exc:
         if exc.name is None or exc.name.split(".")[0] != "ray":
             raise
-        raise ValueError(
+        raise BackendError(
             "evaluation.backend 'ray' needs the ray extra: pip install 'roachevo[ray]'"
         ) from None
     if workers is None and spec.evaluation.address is None:

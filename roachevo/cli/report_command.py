@@ -21,12 +21,13 @@ def report(
     ] = None,
 ) -> None:
     """Write the report's chapter-5 figures for a run and a report.md that embeds them."""
+    from roachevo.report.errors import ReportError
     from roachevo.report.runreport import build_report
     from roachevo.store import StoreError
 
     try:
         path = build_report(run_dir, out, formats or ["png"])
-    except (StoreError, ValueError) as exc:
+    except (StoreError, ReportError) as exc:
         raise fail([str(exc)]) from None
     validated = (Path(run_dir) / "validation.json").is_file()
     source = (

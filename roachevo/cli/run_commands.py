@@ -160,7 +160,9 @@ def show(
 
 def _guarded(action: Any, name: str, json_: bool) -> Any:
     """Run ``action(display)``; store and input problems become one-line errors."""
+    from roachevo.backends.base import BackendError
     from roachevo.cli.progress import ProgressDisplay
+    from roachevo.runs.reference import ReferencePointError
     from roachevo.store import StoreError
 
     try:
@@ -169,7 +171,7 @@ def _guarded(action: Any, name: str, json_: bool) -> Any:
         raise fail([str(exc)]) from None
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
-    except (ValueError, RuntimeError) as exc:
+    except (BackendError, ReferencePointError) as exc:  # a bug elsewhere keeps its traceback
         raise fail([f"error: {exc}"], code=1) from None
 
 

@@ -134,9 +134,11 @@ def _plan_row(p: Any, observed: dict[str, float], bare: dict[str, float], n: int
 
 
 def _run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) -> None:
+    from roachevo.backends.base import BackendError
     from roachevo.backends.pool import prestart_for
     from roachevo.cli.study_progress import StudyDisplay
     from roachevo.runs import study as studies
+    from roachevo.runs.reference import ReferencePointError
     from roachevo.store import StoreError
 
     first = next((p for p in planned if p.state != "finished"), None)
@@ -150,7 +152,7 @@ def _run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) -> N
         raise fail([str(exc)]) from None
     except SpecError as exc:
         raise fail([f"{exc.source}: {p}" for p in exc.problems]) from None
-    except RuntimeError as exc:  # the backends' own: workers died, Ray unreachable, ...
+    except (BackendError, ReferencePointError) as exc:  # workers died, Ray unreachable, ...
         raise fail([f"error: {exc}"], code=1) from None
     finally:
         display.close()

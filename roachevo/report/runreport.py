@@ -23,6 +23,7 @@ from roachevo.design.gene_table import REPORT_GENES, display_genes, gene_row, ge
 from roachevo.design.record import Design
 from roachevo.optim.pareto import dominated_by
 from roachevo.report import figures, front_figures
+from roachevo.report.errors import ReportError
 from roachevo.report.summary import run_best_row, run_summary
 from roachevo.report.tables import METRIC_ROWS, fmt
 from roachevo.report.trajectory import plot_trajectories, trajectory_records
@@ -172,7 +173,7 @@ def build_report(
     run = RunDir.open(run_dir)
     bad = [f for f in formats if f not in FORMATS]
     if bad:
-        raise ValueError(f"unknown figure format(s) {', '.join(bad)}; use {', '.join(FORMATS)}")
+        raise ReportError(f"unknown figure format(s) {', '.join(bad)}; use {', '.join(FORMATS)}")
     target = Path(out) if out is not None else run.path / "report"
     if target.exists() and not target.is_dir():
         raise StoreError(f"{target}: exists and is not a directory")

@@ -220,17 +220,24 @@ def start_study(
     with make_backend(studies[0].spec, workers) as backend:
         for loaded in studies:
             path = runs_dir / loaded.spec.name
-            display = displays(loaded.spec.name)
-            if not is_run_dir(path):
-                outcome = _start(loaded, runs_dir, backend, display, command)
-            elif RunDir.open(path).manifest().get("status") == "finished":
-                outcome = Outcome(RunDir.open(path), "finished", "already finished")
-            else:
-                outcome = _resume(RunDir.open(path), None, backend, display)
+            outcome = run_or_resume(path, loaded, backend, displays(loaded.spec.name), command)
             outcomes.append(outcome)
             if outcome.status != "finished":
                 break
     return outcomes
+
+
+def run_or_resume(
+    path: Path, loaded: LoadedSpec, backend: Backend, display: Any, command: list[str]
+) -> Outcome:
+    """The run of ``loaded`` at ``path``: started if there is none, skipped if finished,
+    else resumed from its last checkpoint (which refuses a run of another spec)."""
+    if not is_run_dir(path):
+        return _start(loaded, path.parent, backend, display, command)
+    run = RunDir.open(path)
+    if run.manifest().get("status") == "finished":
+        return Outcome(run, "finished", "already finished")
+    return _resume(run, None, backend, display)
 
 
 def run_validation(
@@ -305,6 +312,18 @@ def _resume(run: RunDir, generations: int | None, backend: Backend, display: Any
         return _drive(run, loaded, checkpoint, total, backend, display)
 
 
+def _restore(evolution: Evolution, snapshot: Any, run: RunDir) -> None:
+    """Restore a verified checkpoint; one that another version of roachevo wrote (another
+    snapshot version or optimiser state) is a store problem, told in one line."""
+    try:
+        evolution.restore(snapshot)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StoreError(
+            f"{run.checkpoint_path}: does not restore ({type(exc).__name__}: {exc}); "
+            "was it written by another version of roachevo?"
+        ) from None
+
+
 def _drive(
     run: RunDir,
     loaded: LoadedSpec,
@@ -324,7 +343,7 @@ def _drive(
         try:
             evolution = Evolution(spec, backend)  # imports the optimiser (torch: seconds)
             if checkpoint is not None:
-                evolution.restore(checkpoint[1])
+                _restore(evolution, checkpoint[1], run)
             evolution.bus.subscribe(writer)
             evolution.bus.subscribe(display)
             with display:

@@ -9,17 +9,32 @@ them too. The process then exits with the shell's convention, 128 + the signal's
 130 for Ctrl-C (SIGINT), 143 for SIGTERM, 129 for SIGHUP (:func:`exit_code`).
 
 A second termination signal while the first is being handled is ignored: the run is already
-stopping, and cleaning up must not be cut short. SIGKILL cannot be caught; what it leaves is
-the last checkpoint, which ``roachevo resume`` continues exactly.
+stopping, and cleaning up must not be cut short (a second Ctrl-C too). SIGKILL cannot be
+caught; what it leaves is the last checkpoint, which ``roachevo resume`` continues exactly.
+
+The exception is never raised inside torch, MuJoCo or dm_control (:data:`NATIVE`). Python runs a
+signal handler in whatever Python code the main thread executes next, and that may be a callback
+that C++ (pybind11) made into Python: the exception then cannot pass back through the C++ frame,
+and the process aborts (``terminate called after throwing an instance of
+'pybind11::error_already_set'``, exit -6, seen once in CI). So while any frame of those packages
+is on the main thread's stack, the handler only re-sends the signal to the main thread
+:data:`RETRY_S` later, until the stack is clear, for at most :data:`PATIENCE_S`; then it raises
+anyway. Ctrl-C takes the same path when Python's own handler is installed (not when the shell
+started the process with SIGINT ignored, as for a background job).
 """
 
 from __future__ import annotations
 
+import _thread
 import signal
 import threading
+import time
 from types import FrameType
 
 HANDLED = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+NATIVE = frozenset({"torch", "mujoco", "dm_control"})  # their C++ calls back into Python
+RETRY_S = 0.02  # between re-sent signals while the main thread is inside NATIVE [s]
+PATIENCE_S = 2.0  # the longest a signal waits for the main thread to leave NATIVE [s]
 
 
 class Terminated(KeyboardInterrupt):
@@ -30,23 +45,55 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
-_state = {"stopping": False}
+_state: dict[str, float | bool | None] = {"stopping": False, "since": None}
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
     if _state["stopping"]:
         return
+    now = time.monotonic()
+    since = _state["since"] if isinstance(_state["since"], float) else now
+    if _inside_native(frame) and now - since < PATIENCE_S:
+        _state["since"] = since
+        _resend_later(signum)
+        return
     _state["stopping"] = True
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
     raise Terminated(signum)
 
 
+def _inside_native(frame: FrameType | None) -> bool:
+    """Whether a frame of a :data:`NATIVE` package is on the stack that ends in ``frame``."""
+    while frame is not None:
+        if str(frame.f_globals.get("__name__", "")).partition(".")[0] in NATIVE:
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _resend_later(signum: int) -> None:
+    """Deliver ``signum`` to the main thread again in :data:`RETRY_S` (a real signal, so a
+    blocking wait there wakes up for it)."""
+    main = threading.main_thread().ident
+    if hasattr(signal, "pthread_kill") and main is not None:
+        timer = threading.Timer(RETRY_S, signal.pthread_kill, (main, signum))
+    else:  # pragma: no cover - Windows
+        timer = threading.Timer(RETRY_S, _thread.interrupt_main, (signum,))
+    timer.daemon = True
+    timer.start()
+
+
 def install() -> None:
-    """Turn SIGTERM and SIGHUP into :class:`Terminated` (main thread only; else a no-op)."""
+    """Turn SIGTERM and SIGHUP into :class:`Terminated`, and take over Ctrl-C where Python's
+    own handler has it (main thread only; else a no-op)."""
     if threading.current_thread() is not threading.main_thread():
         return
-    _state["stopping"] = False
+    _state.update(stopping=False, since=None)
     for signum in HANDLED:
         signal.signal(signum, _handler)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _handler)
 
 
 def exit_code(exc: BaseException) -> int:

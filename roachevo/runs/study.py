@@ -33,8 +33,9 @@ from typing import Any
 
 from roachevo.backends.base import Backend
 from roachevo.backends.registry import make_backend
+from roachevo.evolve.events import GenerationFinished
 from roachevo.runs.reference import resolve_reference, with_reference
-from roachevo.runs.runner import Outcome, _resume, _start
+from roachevo.runs.runner import Outcome, run_or_resume
 from roachevo.runs.study_plan import (
     PlannedRun,
     conflicts,
@@ -72,6 +73,7 @@ __all__ = [
 ]
 
 STUDY_FORMAT = "roachevo-study/1"
+RECORD_EVERY_S = 30.0  # how often a running session's wall time is written to study.json [s]
 
 
 @dataclass
@@ -118,7 +120,9 @@ def run_study(
                 )
                 continue
             spec_loaded = _resolved(p.run.loaded, references)
-            result = _one(p, spec_loaded, shared(spec_loaded.spec), display.run(p), command)
+            backend = shared(spec_loaded.spec)
+            run_display = _Recorded(display.run(p), session, outcome)
+            result = run_or_resume(p.path, spec_loaded, backend, run_display, command)
             outcome.outcomes.append(result)
             display.finished(p, result)
             session.record(outcome)
@@ -169,12 +173,24 @@ class SharedBackend:
             self.backend = None
 
 
-def _one(
-    p: PlannedRun, loaded: LoadedSpec, backend: Backend, display: Any, command: list[str]
-) -> Outcome:
-    if p.state == "new":
-        return _start(loaded, p.path.parent, backend, display, command)
-    return _resume(RunDir.open(p.path), None, backend, display)
+class _Recorded:
+    """A run's display that also has the session record its wall time as generations
+    finish (:meth:`Session.tick`)."""
+
+    def __init__(self, display: Any, session: Session, outcome: StudyOutcome):
+        self.display, self.session, self.outcome = display, session, outcome
+
+    def __enter__(self) -> _Recorded:
+        self.display.__enter__()
+        return self
+
+    def __exit__(self, *exc: Any) -> Any:
+        return self.display.__exit__(*exc)
+
+    def __call__(self, event: Any) -> None:
+        self.display(event)
+        if isinstance(event, GenerationFinished):
+            self.session.tick(self.outcome)
 
 
 def _write_study_files(loaded: LoadedStudy, root: Path) -> None:
@@ -219,13 +235,15 @@ def _write_status(root: Path, status: dict[str, Any]) -> None:
 
 class Session:
     """This invocation's entry in ``study.json``'s ``sessions``: written when it starts
-    (status ``running``), after every run and at the end, so a SIGKILLed session keeps the
-    wall time [s] up to its last finished run. The study's ``wall_time_s`` is the sum over
+    (status ``running``), after a finished generation at most every :data:`RECORD_EVERY_S`,
+    after every run and at the end, so a SIGKILLed session keeps its wall time [s] up to
+    about its last finished generation. The study's ``wall_time_s`` is the sum over
     sessions."""
 
     def __init__(self, root: Path, clock: Callable[[], float], todo: int):
         self.root, self.clock, self.todo = root, clock, todo
         self.started = clock()
+        self._written = self.started
         status = _read_status(root)
         self.index = len([s for s in status.get("sessions", []) if isinstance(s, dict)])
         self.entry = {
@@ -243,6 +261,12 @@ class Session:
         if final:
             self.entry["status"] = outcome.status
         self._write()
+        self._written = self.clock()
+
+    def tick(self, outcome: StudyOutcome) -> None:
+        """:meth:`record`, if the last write is :data:`RECORD_EVERY_S` old."""
+        if self.clock() - self._written >= RECORD_EVERY_S:
+            self.record(outcome)
 
     def _write(self) -> None:
         status = _read_status(self.root)

@@ -69,18 +69,30 @@ class _NeedsTorch(Exception):
     """The state holds a value only torch.save can write."""
 
 
+def _array_tag(value: np.ndarray | np.generic) -> tuple[dict[str, Any], bytes]:
+    """The tag of a numpy array or scalar (dtype, shape, whether a scalar) and its bytes;
+    :func:`_array_from` inverts it. Both checkpoint payloads store arrays this way."""
+    arr = np.asarray(value)
+    if arr.dtype.hasobject:
+        raise TypeError("cannot checkpoint a numpy array of Python objects")
+    descr = np.lib.format.dtype_to_descr(arr.dtype)
+    tag = {_ARRAY: descr, "shape": list(arr.shape), "scalar": isinstance(value, np.generic)}
+    return tag, np.ascontiguousarray(arr).tobytes()
+
+
+def _array_from(tag: dict[str, Any], raw: bytes) -> Any:
+    dtype = np.lib.format.descr_to_dtype(tag[_ARRAY])
+    arr = np.frombuffer(raw, dtype=dtype).reshape(tag["shape"]).copy()
+    return arr[()] if tag["scalar"] else arr
+
+
 def _json_value(value: Any) -> Any:
     """``value`` as JSON-ready data, tagged where JSON alone would lose its type."""
     if value is None or type(value) in (bool, int, float, str):
         return value
     if isinstance(value, (np.ndarray, np.generic)):
-        arr = np.asarray(value)
-        if arr.dtype.hasobject:
-            raise TypeError("cannot checkpoint a numpy array of Python objects")
-        data = base64.b64encode(np.ascontiguousarray(arr).tobytes()).decode("ascii")
-        descr = np.lib.format.dtype_to_descr(arr.dtype)
-        scalar = isinstance(value, np.generic)
-        return {_ARRAY: descr, "shape": list(arr.shape), "scalar": scalar, "data": data}
+        tag, raw = _array_tag(value)
+        return {**tag, "data": base64.b64encode(raw).decode("ascii")}
     if type(value) is list:
         return [_json_value(v) for v in value]
     if type(value) is tuple:
@@ -99,10 +111,7 @@ def _from_json(obj: dict[str, Any]) -> Any:
     if _ITEMS in obj:
         return {k: v for k, v in obj[_ITEMS]}
     if _ARRAY in obj:
-        dtype = np.lib.format.descr_to_dtype(obj[_ARRAY])
-        raw = base64.b64decode(obj["data"])
-        arr = np.frombuffer(raw, dtype=dtype).reshape(obj["shape"]).copy()
-        return arr[()] if obj["scalar"] else arr
+        return _array_from(obj, base64.b64decode(obj["data"]))
     return obj
 
 
@@ -124,28 +133,15 @@ def encode_state(value: Any) -> Any:
     import torch
 
     if isinstance(value, (np.ndarray, np.generic)):
-        arr = np.asarray(value)
-        if arr.dtype.hasobject:
-            raise TypeError("cannot checkpoint a numpy array of Python objects")
-        raw = np.frombuffer(np.ascontiguousarray(arr).tobytes(), dtype=np.uint8).copy()
-        descr = np.lib.format.dtype_to_descr(arr.dtype)
-        scalar = isinstance(value, np.generic)
-        return {
-            _ARRAY: descr,
-            "shape": list(arr.shape),
-            "scalar": scalar,
-            "data": torch.from_numpy(raw),
-        }
+        tag, raw = _array_tag(value)
+        return {**tag, "data": torch.from_numpy(np.frombuffer(raw, dtype=np.uint8).copy())}
     return _map_children(value, encode_state)
 
 
 def decode_state(value: Any) -> Any:
     """Inverse of :func:`encode_state`."""
     if isinstance(value, dict) and _ARRAY in value:
-        dtype = np.lib.format.descr_to_dtype(value[_ARRAY])
-        data = value["data"].numpy().tobytes()
-        arr = np.frombuffer(data, dtype=dtype).reshape(value["shape"]).copy()
-        return arr[()] if value["scalar"] else arr
+        return _array_from(value, value["data"].numpy().tobytes())
     return _map_children(value, decode_state)
 
 
