@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -169,6 +170,7 @@ def scenario_numbers(
                         (a["held_out"]["seeds"], b["held_out"]["seeds"]),
                     )
                 )
+    data["explored"] = {m: explored(g) for m, g in records.items()}
     curves = curve_records({METHODS[m]: [r.curve for r in g.runs] for m, g in records.items()})
     data["curves"] = [
         _held_out_marker(c, data["methods"][m]) for c, m in zip(curves, records, strict=True)
@@ -186,6 +188,30 @@ def _held_out_marker(record: Any, method: dict[str, Any]) -> Any:
         validated=statistics.median(values) if values else None,
         validated_runs=len(values),
     )
+
+
+def explored(group: Group) -> dict[str, dict[str, dict[str, Any]]]:
+    """What the searches of ``group`` tried, pooled over its runs: per tip primitive and per
+    joint count, the search evaluations, how many failed (flipped, stalled, ...: no finite
+    objective), and the best search objective [-] among them. A choice no final design made
+    may have been tried and lost."""
+    from roachevo.store import RunDir
+
+    out: dict[str, dict[str, dict[str, Any]]] = {"primitive": {}, "joints": {}}
+    for run in group.runs:
+        with RunDir.open(run.path).database(readonly=True) as db:
+            rows = db.evaluations(role="search")
+        for row in rows:
+            for key in out:
+                cell = out[key].setdefault(
+                    str(row.design[key]), {"evaluations": 0, "failed": 0, "best": None}
+                )
+                cell["evaluations"] += 1
+                if row.failure or row.objective is None or not math.isfinite(row.objective):
+                    cell["failed"] += 1
+                elif cell["best"] is None or row.objective < cell["best"]:
+                    cell["best"] = row.objective
+    return {k: dict(sorted(v.items())) for k, v in out.items()}
 
 
 def _role_row(path: str, role: str, field: str) -> dict[str, Any] | None:

@@ -131,33 +131,63 @@ def _counts_text(counts: dict[Any, int], key: str) -> str:
     return ", ".join(f"{k}: {v}" for k, v in items) or "none"
 
 
+def _tried(name: str, explored: dict, key: str, want: Any, methods: tuple[str, ...]) -> str:
+    """``want``'s search evaluations in scenario ``name`` (the methods pooled) and its best
+    search objective beside the best of any other choice."""
+    cells: dict[str, dict[str, Any]] = {}
+    for m in methods:
+        for choice, c in (explored.get(m) or {}).get(key, {}).items():
+            cell = cells.setdefault(choice, {"evaluations": 0, "best": None})
+            cell["evaluations"] += c["evaluations"]
+            if c["best"] is not None and (cell["best"] is None or c["best"] < cell["best"]):
+                cell["best"] = c["best"]
+    if not cells:
+        return ""
+    mine = cells.get(str(want), {"evaluations": 0, "best": None})
+    others = [c["best"] for k, c in cells.items() if k != str(want) and c["best"] is not None]
+    best = "none" if mine["best"] is None else f"{mine['best']:.4f}"
+    rest = f"{min(others):.4f}" if others else "none"
+    total = sum(c["evaluations"] for c in cells.values())
+    return (
+        f"{name}: {key} = {want} in {mine['evaluations']} of {total} search evaluations, "
+        f"best search objective {best} (other choices' best {rest})"
+    )
+
+
 # -- one function per claim (or pair of claims read from one measurement) -----------------------
 
 
-def rl_beats_hill_climbing(scen: dict, _: dict) -> Claim:
-    pairs = [
-        p for s in scen.values() for p in s["pairs"]["held_out"] if p["b"] == METHODS["hill_climb"]
+def _held_out_pairs(scen: dict, side: str, method: str) -> list[tuple[str, dict[str, Any]]]:
+    """(scenario, pair) for every held-out pair whose ``side`` ('a' or 'b') is ``method``."""
+    return [
+        (name, p)
+        for name, s in scen.items()
+        for p in s["pairs"]["held_out"]
+        if p[side] == METHODS[method]
     ]
-    verdict, why = pairs_verdict(pairs)
+
+
+def _named(pairs: list[tuple[str, dict[str, Any]]]) -> str:
+    return "; ".join(f"{name}: {short(p)}" for name, p in pairs)
+
+
+def rl_beats_hill_climbing(scen: dict, _: dict) -> Claim:
+    pairs = _held_out_pairs(scen, "b", "hill_climb")
+    verdict, why = pairs_verdict([p for _, p in pairs])
     rule = (
         f"each RL method vs hill climbing in each scenario, {HELD_OUT}, bootstrap 95 % CI "
         "of the median difference over seeds below 0"
     )
-    return verdict, rule, f"{why}: " + "; ".join(short(p) for p in pairs)
+    return verdict, rule, f"{why}: {_named(pairs)}"
 
 
 def actor_critic_best(scen: dict, _: dict) -> Claim:
-    pairs = [
-        p
-        for s in scen.values()
-        for p in s["pairs"]["held_out"]
-        if p["a"] == METHODS["actor_critic"]
-    ]
-    verdict, why = pairs_verdict(pairs)
+    pairs = _held_out_pairs(scen, "a", "actor_critic")
+    verdict, why = pairs_verdict([p for _, p in pairs])
     return (
         verdict,
         f"actor-critic vs REINFORCE and vs hill climbing, {HELD_OUT}, as above",
-        f"{why}: " + "; ".join(short(p) for p in pairs),
+        f"{why}: {_named(pairs)}",
     )
 
 
@@ -204,7 +234,11 @@ def _choice(key: str, want: Any, methods: tuple[str, ...]) -> Callable[[dict, di
             f"{key} = {want} is the single most common choice of {who} final designs in "
             "every scenario"
         )
-        return verdict_of(holds, enough), rule, "; ".join(rows)
+        tried = [
+            _tried(name, s.get("explored", {}), key, want, methods) for name, s in scen.items()
+        ]
+        measured = "; ".join(rows) + ". Tried by the searches: " + "; ".join(t for t in tried if t)
+        return verdict_of(holds, enough), rule, measured
 
     return claim
 
@@ -224,6 +258,11 @@ def _hilly_larger(keys: tuple[str, ...]) -> Callable[[dict, dict], Claim]:
             hilly, flat = values(HILLY), values(FLAT)
             if min(len(hilly), len(flat)) < 2 * MIN_SEEDS:  # 2 methods x MIN_SEEDS starts
                 verdicts.append("not testable yet")
+                jointed = " with joints" if key == "spring_constant" else ""
+                parts.append(
+                    f"{key}: {len(hilly)} hilly and {len(flat)} flat final designs{jointed}, "
+                    f"fewer than {2 * MIN_SEEDS} a side"
+                )
                 continue
             p = pair("hilly", hilly, "flat", flat, key)
             parts.append(
@@ -244,7 +283,7 @@ def _hilly_larger(keys: tuple[str, ...]) -> Callable[[dict, dict], Claim]:
             "flat ground (both paths pooled; springs of jointed legs only), bootstrap 95 % "
             "CI of the median difference above 0"
         )
-        return verdict, rule, "; ".join(parts) or "too few finished runs"
+        return verdict, rule, "; ".join(parts)
 
     return claim
 

@@ -8,7 +8,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from reproduction_claims import METHODS, MIN_SEEDS
+from reproduction_claims import METHODS, MIN_SEEDS, counts_of
 
 from roachevo.report import stats
 
@@ -86,6 +86,7 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     lines += results_table(s) + ["", f"Held-out: {VALIDATION_TEXT}", ""]
     lines += first_trial_table(s, final_t, report["tables"][final_t])
     lines += ranges_table(s, range_t, report["tables"][range_t])
+    lines += explored_table(s)
     lines += [
         "",
         "**RL against hill climbing** (bootstrap 95 % CI of the median difference "
@@ -94,6 +95,39 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     ]
     lines += [_pair_line(p) for kind in ("search", "held_out") for p in s["pairs"][kind]]
     return lines + [""]
+
+
+def explored_table(s: dict[str, Any]) -> list[str]:
+    """Per tip primitive and joint count: how often each method's searches tried it (all
+    search evaluations of its finished runs), and the best search objective among them."""
+    explored = s.get("explored") or {}
+    methods = [m for m in METHODS if m in explored]
+    if not methods:
+        return []
+    head = " | ".join(METHODS[m] for m in methods)
+    lines = [
+        "",
+        "**What the searches tried** (all search evaluations of the finished runs: how many "
+        "had this choice, and the best search objective [-] among them; a choice no final "
+        "design made may have been tried often and lost):",
+        "",
+        f"| choice | {head} |",
+        "|---|" + "---|" * len(methods),
+    ]
+    for key, label in (("primitive", "tip"), ("joints", "joints")):
+        choices = sorted({c for m in methods for c in explored[m][key]})
+        for choice in choices:
+            cells = []
+            for m in methods:
+                c = explored[m][key].get(choice)
+                if c is None:
+                    cells.append("0")
+                    continue
+                best = "-" if c["best"] is None else f"{c['best']:.4f}"
+                failed = f", {c['failed']} failed" if c["failed"] else ""
+                cells.append(f"{c['evaluations']} (best {best}{failed})")
+            lines.append(f"| {label} {choice} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _pair_line(p: dict[str, Any]) -> str:
@@ -255,6 +289,38 @@ def claims_section(rows: list[dict[str, Any]]) -> list[str]:
     return lines + [""]
 
 
+def in_short(numbers: dict[str, Any]) -> str:
+    """One paragraph over every scenario's final designs (the four scenarios, not Eq. 3.3):
+    how many beat the standard leg on the search episode and on the held-out episodes, the
+    shapes and joint counts they chose, and the claims' verdicts."""
+    designs, search_below, verdicts = [], 0, {"better": 0, "worse": 0, "within noise": 0}
+    for s in numbers["scenarios"].values():
+        for m in s["methods"].values():
+            designs += m["designs"]
+            search_below += sum(v < m["standard_objective"] for v in m["search_objective"])
+            for p in (m.get("held_out") or {}).get("paired", []):
+                verdicts[p["verdict"]] = verdicts.get(p["verdict"], 0) + 1
+    shapes = ", ".join(f"{v} {k}s" for k, v in sorted(counts_of(designs, "primitive").items()))
+    joints = ", ".join(f"{k}: {v}" for k, v in sorted(counts_of(designs, "joints").items()))
+    kinds: dict[str, list[str]] = {}
+    for c in numbers["claims"]:
+        kinds.setdefault(c["verdict"].split(" (")[0], []).append(c["statement"].rstrip("."))
+    tally = "; ".join(f"{len(v)} {k}" for k, v in sorted(kinds.items()))
+    named = " ".join(
+        f"{k.capitalize()}: {'; '.join(kinds[k])}."
+        for k in ("reproduced", "not reproduced")
+        if kinds.get(k)
+    )
+    return (
+        f"{len(designs)} final designs (3 methods x 4 scenarios x the finished seeds): "
+        f"{search_below} end below the standard leg on the one episode their search saw. On "
+        f"the held-out episodes, against the standard leg: {verdicts['better']} better, "
+        f"{verdicts['worse']} worse, {verdicts['within noise']} within noise (paired 95 % "
+        f"CI of the difference). Shapes: {shapes or 'none'}. Joints per leg: "
+        f"{joints or 'none'}. Claims: {tally}. {named}"
+    ).strip()
+
+
 def write_document(numbers: dict[str, Any], out: Path) -> Path:
     report = json.loads((ROOT / "docs/data/report-numbers.json").read_text())
     st = numbers["study"]
@@ -270,7 +336,9 @@ def write_document(numbers: dict[str, Any], out: Path) -> Path:
         f"**Status: {st['finished']} of {st['runs']} runs finished** ({state}). "
         f"Study wall time so far: {st['wall_time_h']:.2f} h over {st['sessions']} "
         f"session(s) on a 2-core machine with 2 workers; sum of the finished runs' "
-        f"generation times: {st['run_hours']:.2f} h.",
+        f"generation times: {st['run_hours']:.2f} h. A killed session counts up to its "
+        "last record in `study.json`; the study shared the machine with other work and was "
+        "paused during test runs, so neither is the cost of the study alone.",
         "",
         "Settings: the report's four scenarios (`examples/{flat,hilly}-{straight,curved}"
         ".yaml`), 800 control steps of 3 ms, G = 50 generations of 16 x 4 designs, "
@@ -278,6 +346,8 @@ def write_document(numbers: dict[str, Any], out: Path) -> Path:
         "seed, shared by the three methods of that seed. The report prints no objective, "
         "deviation or CoT values (only designs), so objectives here have no report "
         "counterpart; its designs do, and its claims.",
+        "",
+        f"**In short.** {in_short(numbers)}",
         "",
     ]
     lines += claims_section(numbers["claims"])
