@@ -11,7 +11,8 @@ directories and from evaluations made here:
   (``roachevo.report.compare``), the curves drawn by ``roachevo.report.curves``;
 - transfers and held-out validation: ``roachevo.runs.study.transfer_group``, the function
   ``roachevo study`` uses, evaluated here for the finished runs of each group and cached in
-  ``STUDY_DIR/partial-transfers.json`` (keyed by the runs evaluated);
+  ``STUDY_DIR/partial-transfers.json`` (keyed by the runs evaluated); a group whose runs
+  all finished takes its entry from the study's own ``transfer.json``;
 - the report's numbers: ``docs/data/report-numbers.json`` (quoted verbatim from the report).
 
 The claims' verdicts follow fixed rules, printed beside each verdict in the document.
@@ -66,6 +67,7 @@ def transfers(loaded: LoadedStudy, groups: dict[str, list[Any]], workers: int) -
     """Every transfer of the study for the finished runs of each group (cached)."""
     cache_path = studies.study_dir(loaded) / "partial-transfers.json"
     cache = json.loads(cache_path.read_text()) if cache_path.is_file() else {}
+    cache.update(_study_transfers(loaded))
     shared = studies.SharedBackend(workers)
     out = []
     try:
@@ -74,7 +76,7 @@ def transfers(loaded: LoadedStudy, groups: dict[str, list[Any]], workers: int) -
                 runs = [p.run for p in planned]
                 if not runs or runs[0].scenario != transfer.train:
                     continue
-                key = f"{transfer.train}>{transfer.test}:{','.join(r.name for r in runs)}"
+                key = _transfer_key(transfer.train, transfer.test, [r.name for r in runs])
                 if key not in cache:
                     print(f"evaluating {key}", file=sys.stderr)
                     cache[key] = studies.transfer_group(loaded, transfer, runs, shared)
@@ -83,6 +85,21 @@ def transfers(loaded: LoadedStudy, groups: dict[str, list[Any]], workers: int) -
     finally:
         shared.close()
     return out
+
+
+def _transfer_key(train: str, test: str, runs: list[str]) -> str:
+    return f"{train}>{test}:{','.join(runs)}"
+
+
+def _study_transfers(loaded: LoadedStudy) -> dict[str, dict]:
+    """The entries of the finished study's own ``transfer.json`` (the same
+    ``transfer_group``), by the key :func:`transfers` looks them up with: a group whose
+    runs all finished needs no evaluation here."""
+    path = studies.study_dir(loaded) / "transfer.json"
+    if not path.is_file():
+        return {}
+    entries = json.loads(path.read_text()).get("transfers", [])
+    return {_transfer_key(e["train"], e["test"], [r["run"] for r in e["runs"]]): e for e in entries}
 
 
 # -- numbers -----------------------------------------------------------------------------------

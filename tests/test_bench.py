@@ -288,6 +288,19 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path) -> None:
         assert method["held_out"]["episodes"] == 2 and method["held_out"]["test"] == (
             "robust-hilly-curved"
         )
+    # the study finished: its own transfer.json is the page's, and nothing was re-evaluated
+    study_dir = tmp_path / "studies" / data["name"]
+    own = json.loads((study_dir / "transfer.json").read_text())["transfers"]
+
+    def rows(entries: list[dict]) -> dict:
+        return {(e["test"], r["run"]): r["objective"] for e in entries for r in e["runs"]}
+
+    page, study_rows = rows(numbers["transfers"]), rows(own)
+    assert (
+        page.keys() == study_rows.keys() and len(page) == 38
+    )  # 7 + 6 flat/hilly-straight runs, twice, + 6 x 2 curved
+    assert all(page[k] == pytest.approx(study_rows[k], rel=1e-5) for k in page)
+    assert not (study_dir / "partial-transfers.json").exists()
     robust = [e for e in numbers["transfers"] if e["test"] == "robust-hilly-curved"]
     assert len(robust) == 3 and all([r["seed"] for r in e["runs"]] == [0, 1] for e in robust)
     assert numbers["eq3_3"]["pair"]["n_a"] == 1
