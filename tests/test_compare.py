@@ -265,6 +265,11 @@ def test_sentence_in_plain_words() -> None:
         f"median difference -0.0500 (95 % CI {ci['low']:.4f} to {ci['high']:.4f}); "
         "Mann-Whitney U = 0, p = 0.0079 (exact); Cliff's delta = -1.00 (large)"
     )
+    reverse = stats.compare_samples(b, a)  # the worse one first: the better one is named first
+    assert reverse["sentence"].startswith(
+        "reinforce is better than hill_climb on the objective; hill_climb is lower in 0 of 5 "
+        f"seeds; median difference 0.0500 (95 % CI {-ci['high']:.4f} to {-ci['low']:.4f})"
+    )
     unpaired = stats.compare_samples(a, stats.Sample("b", tuple(HILL), (5, 6, 7, 8, 9)))
     assert unpaired["wins"] == {"wins": 25, "of": 25, "by_seed": False}
     one = stats.compare_samples(stats.Sample("x", (0.2,), (0,)), stats.Sample("y", (0.1,), (1,)))

@@ -357,6 +357,13 @@ def _head(pair: dict[str, Any]) -> str:
         relation = "better than" if (diff > 0) == higher else "worse than"
         return f"{a} is {relation} {b} on the {quantity} ({_better(pair)} is better)"
     unit = "seeds" if won["by_seed"] else "pairings of their runs"
+    ci = pair["ci"]
+    if ci is not None and (ci["low"] > 0.0) != higher and not pair.get("within_noise"):
+        # b is the better one beyond noise: say so first, never "a is better ... in 1 of 4"
+        return (
+            f"{b} is better than {a} on the {quantity}; "
+            f"{a} is {_better(pair)} in {won['wins']} of {won['of']} {unit}"
+        )
     return f"{a} is better than {b} in {won['wins']} of {won['of']} {unit} on the {quantity}"
 
 
