@@ -373,12 +373,48 @@ def _long(value: Any) -> bool:
     return isinstance(value, list) and len(value) > 8 and all(isinstance(v, int) for v in value)
 
 
+def rewrite(source: Path, out: Path) -> int:
+    """The page and JSON again from the measured numbers in ``source``: every pair's sentence
+    (``stats.sentence``) and every claim (``claims``) by the rules of this version; the
+    figures are left as they are (they draw numbers, not verdicts)."""
+    numbers = json.loads(source.read_text())
+    if numbers.get("format") != "roachevo-reproduction/1":
+        print(f"{source}: not a reproduction.json (format {numbers.get('format')!r})")
+        return 2
+    _resentence(numbers)
+    numbers["claims"] = claims(numbers)
+    (out / "reproduction.json").write_text(
+        json.dumps(compact(numbers), indent=1, allow_nan=False) + "\n"
+    )
+    print(write_document(numbers, out))
+    return 0
+
+
+def _resentence(value: Any) -> None:
+    if isinstance(value, dict):
+        if "sentence" in value and "mann_whitney" in value and "wins" in value:
+            value["sentence"] = stats.sentence(value)
+        for v in value.values():
+            _resentence(v)
+    elif isinstance(value, list):
+        for v in value:
+            _resentence(v)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("study", nargs="?", default=str(ROOT / "examples/study-report.yaml"))
     parser.add_argument("--out", default=str(ROOT / "docs"))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--from-json",
+        metavar="JSON",
+        help="rewrite the page from a reproduction.json already made (no runs needed): the "
+        "pairs' sentences and the claims' verdicts again by today's rules, the same numbers",
+    )
     args = parser.parse_args(argv)
+    if args.from_json:
+        return rewrite(Path(args.from_json), Path(args.out))
     loaded = load_study(args.study)
     out = Path(args.out)
     (out / "img").mkdir(parents=True, exist_ok=True)

@@ -29,6 +29,7 @@ METHODS = {
 RL = ("reinforce", "actor_critic")
 FLAT, HILLY = ("flat-straight", "flat-curved"), ("hilly-straight", "hilly-curved")
 MIN_SEEDS = 3  # a claim about choices over starts needs at least this many finished starts
+SIMILAR = 0.01  # a 'similar results' claim: the CI of the difference within ± 1 % of the objective
 HELD_OUT = "held-out objective (32 episodes of the scenario's robust variant)"
 Claim = tuple[str, str, str]  # verdict, rule, measurement
 
@@ -421,27 +422,35 @@ def weights_balanced(scen: dict, _: dict) -> Claim:
 
 
 def eq33_similar(_: dict, numbers: dict) -> Claim:
+    """'Similar' is an equivalence claim: a CI that merely contains 0 (too few seeds to see a
+    difference) does not show it; the CI must lie inside the margin :data:`SIMILAR`."""
     rule = (
         "actor-critic with Eq. 3.3 in the objective vs with Eq. 3.1, both scored on the "
-        "held-out Eq. 3.1 objective (from the held-out metrics): within noise, and the same "
-        "most common primitive and joint count"
+        "held-out Eq. 3.1 objective (from the held-out metrics): the 95 % CI of the median "
+        f"difference inside ± {SIMILAR * 100:g} % of the Eq. 3.1 median (about the size of the "
+        "differences between methods on this page), and the same most common primitive and "
+        "joint count; a CI that contains 0 but is wider than that is inconclusive"
     )
     eq = numbers.get("eq3_3")
     if not eq or not eq.get("pair"):
         return "not testable yet", rule, "the Eq. 3.3 runs have not finished"
     p, same = eq["pair"], eq["same_choices"]
-    if not p.get("ci") or min(p["n_a"], p["n_b"]) < MIN_SEEDS:
-        verdict = f"not testable yet (fewer than {MIN_SEEDS} finished starts a side)"
-    else:
-        verdict = "reproduced" if p["within_noise"] and same else "not reproduced"
-    return (
-        verdict,
-        rule,
-        (
-            f"{short(p)}; most common primitive and joints "
-            f"{'agree' if same else 'differ'} ({eq['choices']})"
-        ),
+    margin = SIMILAR * abs(p["median_b"]) if p.get("median_b") is not None else None
+    measured = (
+        f"{short(p)}; margin ± {margin:.3g}; most common primitive and joints "
+        f"{'agree' if same else 'differ'} ({eq['choices']})"
+        if margin is not None
+        else short(p)
     )
+    if not p.get("ci") or margin is None or min(p["n_a"], p["n_b"]) < MIN_SEEDS:
+        verdict = f"not testable yet (fewer than {MIN_SEEDS} finished starts a side)"
+    elif not same or not p["within_noise"]:
+        verdict = "not reproduced"
+    elif -margin <= p["ci"]["low"] and p["ci"]["high"] <= margin:
+        verdict = "reproduced"
+    else:
+        verdict = f"inconclusive (within noise, but the CI is wider than ± {SIMILAR * 100:g} %)"
+    return verdict, rule, measured
 
 
 def curved_still_beats_baselines(scen: dict, _: dict) -> Claim:

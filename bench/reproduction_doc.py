@@ -308,7 +308,7 @@ def in_short(numbers: dict[str, Any]) -> str:
     tally = "; ".join(f"{len(v)} {k}" for k, v in sorted(kinds.items()))
     named = " ".join(
         f"{k.capitalize()}: {'; '.join(kinds[k])}."
-        for k in ("reproduced", "not reproduced")
+        for k in ("reproduced", "not reproduced", "inconclusive")
         if kinds.get(k)
     )
     return (

@@ -272,6 +272,12 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path) -> None:
     assert "beside Table 5.1" in text and "beside Table 5.12" in text
     assert "**In short.** 24 final designs (3 methods x 4 scenarios" in text
     numbers = json.loads((out / "reproduction.json").read_text())
+    # the page rewritten from its own JSON by the same rules is the same page (no runs read)
+    again = tmp_path / "again"
+    again.mkdir()
+    _bench("reproduction.py", "--from-json", str(out / "reproduction.json"), "--out", str(again))
+    assert (again / "reproduction.md").read_text() == text
+    assert json.loads((again / "reproduction.json").read_text()) == numbers
     ids = {c["id"] for c in numbers["claims"]}
     assert {"rl_beats_hill_climbing", "spheres_preferred", "one_joint_per_leg"} <= ids
     assert {"hilly_big_heavy_tips", "flat_soft_springs", "eq33_similar"} <= ids
@@ -351,3 +357,23 @@ def test_in_short_counts_every_final_design_and_verdict(monkeypatch) -> None:
     assert "Shapes: 2 cubes, 1 spheres. Joints per leg: 0: 2, 1: 1." in text
     assert "Claims: 1 not reproduced; 1 not testable yet; 1 reproduced." in text
     assert text.endswith("Reproduced: A holds. Not reproduced: C holds.")
+
+
+def test_similar_results_need_a_ci_inside_the_margin(monkeypatch) -> None:
+    """The report's "Eq. 3.3 gives similar results" is an equivalence claim: a CI that only
+    contains 0 (too few seeds to see a difference) is inconclusive, not a reproduction."""
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    from reproduction_claims import SIMILAR, eq33_similar
+
+    def verdict(low: float, high: float, same: bool = True, n: int = 5) -> str:
+        p = {"a": "a", "b": "b", "n_a": n, "n_b": n, "median_b": 0.4, "difference": 0.0}
+        p.update(ci={"low": low, "high": high}, within_noise=low <= 0 <= high, cliffs_delta=0.0)
+        eq = {"pair": p, "same_choices": same, "choices": {}}
+        return eq33_similar({}, {"eq3_3": eq})[0]
+
+    margin = SIMILAR * 0.4
+    assert verdict(-0.9 * margin, 0.9 * margin) == "reproduced"
+    assert verdict(-3 * margin, 0.5 * margin).startswith("inconclusive (within noise")
+    assert verdict(0.1 * margin, 0.9 * margin) == "not reproduced"  # a difference beyond noise
+    assert verdict(-0.5 * margin, 0.5 * margin, same=False) == "not reproduced"  # other choices
+    assert verdict(-0.5 * margin, 0.5 * margin, n=2).startswith("not testable yet")
