@@ -373,6 +373,29 @@ def _long(value: Any) -> bool:
     return isinstance(value, list) and len(value) > 8 and all(isinstance(v, int) for v in value)
 
 
+def same_as(old: dict[str, Any], new: dict[str, Any]) -> str:
+    """How many runs in both pages have the same final design and search objective (6
+    significant digits): runs are deterministic, so a study made again (another session,
+    another machine) must give the same ones."""
+
+    def finals(numbers: dict[str, Any]) -> dict[tuple[str, str, int], Any]:
+        out = {}
+        for name, s in numbers.get("scenarios", {}).items():
+            for method, m in s["methods"].items():
+                for seed, design, objective in zip(
+                    m["seeds"], m["designs"], m["search_objective"], strict=False
+                ):
+                    out[(name, method, seed)] = (design, objective)
+        return out
+
+    a, b = finals(old), finals(new)
+    both = sorted(a.keys() & b.keys())
+    differ = [k for k in both if a[k] != b[k]]
+    text = "final designs and search objectives equal to the previous page's: "
+    text += f"{len(both) - len(differ)} of the {len(both)} runs in both"
+    return text + "".join(f"\n  differs: {'-'.join(map(str, k))}" for k in differ)
+
+
 def rewrite(source: Path, out: Path) -> int:
     """The page and JSON again from the measured numbers in ``source``: every pair's sentence
     (``stats.sentence``) and every claim (``claims``) by the rules of this version; the
@@ -452,6 +475,9 @@ def main(argv: list[str] | None = None) -> int:
         / 3600,
     }
     held_out_figure(numbers, out / "img" / "reproduction-held-out.png")
+    previous = out / "reproduction.json"
+    if previous.is_file():
+        print(same_as(json.loads(previous.read_text()), compact(stats.json_ready(numbers))))
     (out / "reproduction.json").write_text(
         json.dumps(compact(stats.json_ready(numbers)), indent=1, allow_nan=False) + "\n"
     )

@@ -230,7 +230,7 @@ def test_end_to_end_bench_replays_the_runs_own_episodes() -> None:
     assert abs(ratio - floor / run) < 0.01
 
 
-def test_reproduction_publishes_a_partial_report_study(tmp_path) -> None:
+def test_reproduction_publishes_a_partial_report_study(tmp_path, monkeypatch) -> None:
     """bench/reproduction.py on the report's grid shrunk to one seed and one generation of
     tiny episodes: every section, figure and claim is written, and held-out numbers come
     from the transfers of the finished runs only."""
@@ -278,6 +278,16 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path) -> None:
     _bench("reproduction.py", "--from-json", str(out / "reproduction.json"), "--out", str(again))
     assert (again / "reproduction.md").read_text() == text
     assert json.loads((again / "reproduction.json").read_text()) == numbers
+    # a study made again must give the same final designs: the page counts those that differ
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    from reproduction import same_as
+
+    assert same_as(numbers, numbers).endswith(": 24 of the 24 runs in both")
+    changed = json.loads(json.dumps(numbers))
+    changed["scenarios"]["hilly-curved"]["methods"]["reinforce"]["search_objective"][1] += 1e-3
+    assert same_as(numbers, changed).endswith(
+        "23 of the 24 runs in both\n  differs: hilly-curved-reinforce-1"
+    )
     ids = {c["id"] for c in numbers["claims"]}
     assert {"rl_beats_hill_climbing", "spheres_preferred", "one_joint_per_leg"} <= ids
     assert {"hilly_big_heavy_tips", "flat_soft_springs", "eq33_similar"} <= ids
