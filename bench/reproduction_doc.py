@@ -334,11 +334,12 @@ def write_document(numbers: dict[str, Any], out: Path) -> Path:
         "[data/report-numbers.json](data/report-numbers.json) (quoted verbatim).",
         "",
         f"**Status: {st['finished']} of {st['runs']} runs finished** ({state}). "
-        f"Study wall time so far: {st['wall_time_h']:.2f} h over {st['sessions']} "
+        f"Study wall time{' so far' if state != 'complete' else ''}: "
+        f"{st['wall_time_h']:.2f} h over {st['sessions']} "
         f"session(s) on a 2-core machine with 2 workers; sum of the finished runs' "
         f"generation times: {st['run_hours']:.2f} h. A killed session counts up to its "
-        "last record in `study.json`; the study shared the machine with other work and was "
-        "paused during test runs, so neither is the cost of the study alone.",
+        "last record in `study.json`; where the study shared the machine with other work "
+        "(test runs, at a higher priority), neither is the cost of the study alone.",
         "",
         "Settings: the report's four scenarios (`examples/{flat,hilly}-{straight,curved}"
         ".yaml`), 800 control steps of 3 ms, G = 50 generations of 16 x 4 designs, "
