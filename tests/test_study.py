@@ -308,6 +308,23 @@ def test_rerunning_a_finished_study_runs_nothing(finished: Path, tmp_path: Path)
     assert {n: run_rows(p) for n, p in _run_dirs(finished).items()} == before
 
 
+def test_a_second_process_on_a_running_study_stops_before_writing(tmp_path: Path) -> None:
+    """Two `roachevo study` of one study at once would race on study.json and study.yaml:
+    the second stops with one line naming the holder, and writes nothing."""
+    import os
+
+    from roachevo.store import RunLock
+
+    root = tmp_path / "studies" / "tiny"
+    root.mkdir(parents=True)
+    with RunLock(root):  # what a running study holds
+        result = _cli("study", str(_tiny(tmp_path)))
+    assert result.returncode == 2, result.stderr
+    assert f"{root} is in use by process {os.getpid()} on " in result.stderr
+    assert "Traceback" not in result.stderr
+    assert sorted(p.name for p in root.iterdir()) == [".lock"]
+
+
 @pytest.mark.slow
 def test_a_changed_study_is_refused_before_anything_runs(finished: Path, tmp_path: Path) -> None:
     text = (finished / "study.yaml").read_text().replace("episode.steps: 120", "episode.steps: 90")

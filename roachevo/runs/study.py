@@ -2,19 +2,22 @@
 
 Layout of ``OUTPUT/NAME`` (:func:`study_dir`)::
 
+    .lock            held by the one process running the study
     study.yaml       the study file as last run (its text, verbatim)
     study.json       the plan and how each run stands, the wall time of every session
     runs/GROUP/RUN   one run directory per grid point (GROUP = SCENARIO-LEVEL...: its seeds)
     transfer.json    the final designs of each group re-evaluated on its transfer scenario
     report/          tables and figures per scenario (``roachevo compare OUTPUT/NAME``)
 
-Crash safety comes from the runs: a run directory appears atomically, a finished run is
-skipped, an interrupted or killed one resumes from its last checkpoint (the rows equal an
-uninterrupted run's, :mod:`roachevo.runs.runner`), so rerunning the study after a SIGKILL or
-SIGTERM ends with the same rows as a study never stopped. A run whose stored spec differs from
-what the study now makes is a conflict, reported before anything runs: a changed study never
-silently mixes old and new runs. ``transfer.json`` is written atomically once every run of
-its groups is finished, and only then.
+One process runs a study at a time: it holds ``.lock`` in the study directory (the runs'
+``flock``, :mod:`roachevo.store.lock`), and a second one stops with a one-line error before
+writing anything. Crash safety comes from the runs: a run directory appears atomically, a
+finished run is skipped, an interrupted or killed one resumes from its last checkpoint (the
+rows equal an uninterrupted run's, :mod:`roachevo.runs.runner`), so rerunning the study after
+a SIGKILL or SIGTERM ends with the same rows as a study never stopped. A run whose stored spec
+differs from what the study now makes is a conflict, reported before anything runs: a changed
+study never silently mixes old and new runs. ``transfer.json`` is written atomically once
+every run of its groups is finished, and only then.
 
 Workers: every backend switches scenario between runs (``Backend.use``), so one pool (one Ray
 instance and its actors) serves the whole study; a run asking for another backend kind gets a
@@ -52,7 +55,7 @@ from roachevo.spec.loader import LoadedSpec
 from roachevo.spec.model import Spec
 from roachevo.spec.search import ParetoObjective
 from roachevo.spec.study import LoadedStudy, StudyRun
-from roachevo.store import RunDir, StoreError
+from roachevo.store import RunDir, RunLock, StoreError
 from roachevo.store.manifest import atomic_write, utc_now
 
 __all__ = [
@@ -106,6 +109,30 @@ def run_study(
     if problems:
         raise StoreError("; ".join(problems))
     root = study_dir(loaded)
+    lock = _lock(root)  # one process per study: a second one stops here, before any write
+    try:
+        return _run_plan(loaded, planned, root, workers, display, command, clock)
+    finally:
+        lock.release()
+
+
+def _lock(root: Path) -> RunLock:
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"{root}: cannot create the study directory ({exc.strerror})") from None
+    return RunLock(root).acquire()
+
+
+def _run_plan(
+    loaded: LoadedStudy,
+    planned: list[PlannedRun],
+    root: Path,
+    workers: int | None,
+    display: Any,
+    command: list[str],
+    clock: Callable[[], float],
+) -> StudyOutcome:
     _write_study_files(loaded, root)
     outcome = StudyOutcome()
     session = Session(root, clock, sum(p.state != "finished" for p in planned))
