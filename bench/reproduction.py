@@ -155,6 +155,7 @@ def scenario_numbers(
             "wall_time_s": [r.wall_time for r in group.runs],
             "standard_metrics": _role_row(group.runs[0].path, "standard", "metrics"),
             "held_out": None if entry is None else _held_out_numbers(entry),
+            "cross_track": _cross_track(group),
         }
     for rl in ("reinforce", "actor_critic"):
         for other in ("hill_climb",) + (("reinforce",) if rl == "actor_critic" else ()):
@@ -229,6 +230,48 @@ def explored(group: Group) -> dict[str, dict[str, dict[str, Any]]]:
                 elif cell["best"] is None or row.objective < cell["best"]:
                     cell["best"] = row.objective
     return {k: dict(sorted(v.items())) for k, v in out.items()}
+
+
+def _cross_track(group: Group) -> dict[str, list[float | None]]:
+    """Per run, the cross-track error [m] (mean |y| from the path) of its initial design and
+    of its final design on the search episode, the episode the report's path figures draw."""
+    initial = [
+        (_role_row(r.path, "initial", "metrics") or {}).get("cross_track_error") for r in group.runs
+    ]
+    final = [((r.best or {}).get("metrics") or {}).get("cross_track_error") for r in group.runs]
+    return {"initial": initial, "final": final}
+
+
+def paths_figure(name: str, groups: dict[str, list[Any]], out: Path) -> dict[str, Any] | None:
+    """The report's Figs. 5.3/5.9/5.14/5.19: the ideal path and the torso's path with the
+    initial design and with actor-critic's final design, seed 0's search episode replayed."""
+    from roachevo.design.record import Design
+    from roachevo.report.summary import run_best_row
+    from roachevo.report.trajectory import plot_trajectories, trajectory_records
+    from roachevo.sim.episode import Scenario, run_episode
+    from roachevo.store import RunDir
+
+    planned = groups.get(f"{name}-actor_critic", [])
+    if not planned:
+        return None
+    run = RunDir.open(planned[0].path)
+    spec = run.loaded_spec().spec
+    scenario = Scenario.from_spec(spec)
+    with run.database(readonly=True) as db:
+        initial = next(iter(db.evaluations(role="initial")), None)
+        best = run_best_row(run, db)
+    tracks, shown = {}, {}
+    for label, row in (("initial design", initial), ("final design (actor-critic)", best)):
+        if row is None:
+            continue
+        result = run_episode(scenario, Design.from_dict(row.design), row.seeds[0], True)
+        if result.recording is not None:
+            tracks[label] = result.recording
+            shown[label] = {k: row.metrics.get(k) for k in ("cross_track_error", "deviation")}
+    if not tracks:
+        return None
+    plot_trajectories(trajectory_records(scenario, tracks, f"{name}: paths, seed {spec.seed}"), out)
+    return {"seed": spec.seed, "image": f"img/{out.name}", "designs": shown}
 
 
 def _role_row(path: str, role: str, field: str) -> dict[str, Any] | None:
@@ -448,6 +491,7 @@ def main(argv: list[str] | None = None) -> int:
         s = scenario_numbers(name, groups, entries)
         if s["curves"]:
             render_learning_curves(s["curves"], out / "img" / f"reproduction-{name}.png")
+        s["paths"] = paths_figure(name, groups, out / "img" / f"reproduction-{name}-paths.png")
         s["curves"] = [c.as_dict() for c in s["curves"]]
         numbers["scenarios"][name] = s
     eq = eq33_numbers(groups, entries)

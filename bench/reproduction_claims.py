@@ -470,6 +470,37 @@ def curved_still_beats_baselines(scen: dict, _: dict) -> Claim:
     )
 
 
+def curved_finer_path(scen: dict, _: dict) -> Claim:
+    """Fig. 5.14 is one picture of one episode; what it shows is measured on every seed's."""
+    rule = (
+        "on the curved scenarios, the final design's cross-track error (mean |y| from the "
+        "path [m]) below its seed's initial design's, on the search episode (the one the "
+        "report's Fig. 5.14 draws, and one deterministic episode: measured, not validated)"
+    )
+    rows = []
+    for name in ("flat-curved", "hilly-curved"):
+        for method, label in METHODS.items():
+            ct = (scen[name]["methods"].get(method) or {}).get("cross_track")
+            if not ct:
+                continue
+            both = [
+                (i, f)
+                for i, f in zip(ct["initial"], ct["final"], strict=True)
+                if None not in (i, f)
+            ]
+            if not both:
+                continue
+            start = float(np.median([i for i, _ in both]))
+            end = float(np.median([f for _, f in both]))
+            rows.append(
+                f"{name} {label}: lower in {sum(f < i for i, f in both)} of {len(both)} seeds "
+                f"(median {start:.4f} -> {end:.4f} m)"
+            )
+    if not rows:
+        return "not testable yet", rule, "no curved run with both designs' metrics"
+    return "measured", rule, "; ".join(rows)
+
+
 NOT_TESTABLE = {
     "learns_useful_bodies": "restates the claims about the standard leg; see "
     "'REINFORCE improves significantly on the original (standard) leg design'",
@@ -478,7 +509,6 @@ NOT_TESTABLE = {
     "its own 15 cm robot, ours are bounded by the 25 % volume constraint",
     "hill_climbing_causes": "a hypothesis about causes, not measured here",
     "eq31_unbounded_unverified": "the report's own open question",
-    "curved_finer_path": "a picture (Fig. 5.14)",
     "spheres_beat_cubes_expected": "an expectation; the measurement is the sphere-vs-cube one "
     "below",
 }
@@ -498,6 +528,7 @@ RULES: dict[str, Callable[[dict, dict], Claim]] = {
     "spheres_beat_cylinders": _primitive_beats("cylinder"),
     "cylinders_denser": cylinders_denser,
     "cot_deviation_linear": cot_deviation_linear,
+    "curved_finer_path": curved_finer_path,
     "hill_climbing_unstable_slow": hill_climbing_unstable_slow,
     "curved_less_stable_slower": hill_climbing_unstable_slow,
     "flat_robust_to_starts": spread_over_starts,

@@ -87,6 +87,7 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     lines += first_trial_table(s, final_t, report["tables"][final_t])
     lines += ranges_table(s, range_t, report["tables"][range_t])
     lines += explored_table(s)
+    lines += paths_section(name, s)
     lines += [
         "",
         "**RL against hill climbing** (bootstrap 95 % CI of the median difference "
@@ -95,6 +96,31 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     ]
     lines += [_pair_line(p) for kind in ("search", "held_out") for p in s["pairs"][kind]]
     return lines + [""]
+
+
+PATH_FIGURES = {"flat-straight": "5.3", "hilly-straight": "5.9", "flat-curved": "5.14"}
+PATH_FIGURES["hilly-curved"] = "5.19"
+
+
+def paths_section(name: str, s: dict[str, Any]) -> list[str]:
+    """The ideal path and the paths of the initial and the final design (report Fig. 5.3
+    and its siblings), with both designs' cross-track error and deviation on that episode."""
+    p = s.get("paths")
+    if not p:
+        return []
+    shown = "; ".join(
+        f"{label}: cross-track error {_num(m['cross_track_error'])} m, deviation "
+        f"{_num(m['deviation'])} m"
+        for label, m in p["designs"].items()
+    )
+    return [
+        "",
+        f"![paths, {name}]({p['image']})",
+        "",
+        f"**Paths beside Fig. {PATH_FIGURES[name]}**: the ideal path and the torso's path "
+        f"with seed {p['seed']}'s initial design and with actor-critic's final design, its "
+        f"search episode replayed; on it, {shown}.",
+    ]
 
 
 def explored_table(s: dict[str, Any]) -> list[str]:

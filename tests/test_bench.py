@@ -293,6 +293,13 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path, monkeypatch) ->
     assert {"hilly_big_heavy_tips", "flat_soft_springs", "eq33_similar"} <= ids
     verdicts = {c["id"]: c["verdict"] for c in numbers["claims"]}
     assert verdicts["spheres_preferred"].startswith("not testable yet")  # 2 starts < 3
+    for heading, fig in (("flat-straight", "5.3"), ("hilly-curved", "5.19")):
+        assert (out / "img" / f"reproduction-{heading}-paths.png").stat().st_size > 10_000
+        assert f"**Paths beside Fig. {fig}**: the ideal path" in text
+    finer = next(c for c in numbers["claims"] if c["id"] == "curved_finer_path")
+    assert finer["verdict"] == "measured"
+    assert "flat-curved Actor-Critic: lower in " in finer["measured"]
+    assert finer["measured"].count(" of 2 seeds") == 6  # 2 curved scenarios x 3 methods
     assert "**What the searches tried**" in text and "Tried by the searches: " in text
     tried = numbers["scenarios"]["hilly-curved"]["explored"]["reinforce"]
     shapes, joints = (sum(c["evaluations"] for c in tried[k].values()) for k in tried)
