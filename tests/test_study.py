@@ -171,6 +171,18 @@ def test_bad_override_is_reported_at_the_study_line_that_set_it(tmp_path: Path) 
     assert "Traceback" not in result.stderr
 
 
+def test_a_study_path_that_is_no_study_file_is_one_line(tmp_path: Path) -> None:
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"\xff\xfe")
+    for path, problem in (
+        (tmp_path, "(file): is a directory, not a study file"),
+        (binary, "(file): not UTF-8 text (byte 0 is 0xff); is it a study?"),
+        (tmp_path / "missing.yaml", "(file): no such file"),
+    ):
+        result = _cli("study", str(path))
+        assert (result.returncode, result.stderr.strip()) == (2, f"{path}: {problem}")
+
+
 def test_unknown_scenarios_are_all_reported(tmp_path: Path) -> None:
     path = _tiny(
         tmp_path,

@@ -96,12 +96,13 @@ def _sha256(data: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def read_text(path: str | FsPath) -> str:
-    """Read a spec file as UTF-8 text, turning OS problems into a :class:`SpecError`."""
+def read_text(path: str | FsPath, kind: str = "spec") -> str:
+    """Read a ``kind`` file (spec, study, ...) as UTF-8 text, turning OS problems into a
+    :class:`SpecError`."""
     p = FsPath(path)
     try:
         if p.is_dir():
-            raise SpecError(str(p), [SpecProblem("(file)", "is a directory, not a spec file")])
+            raise SpecError(str(p), [SpecProblem("(file)", f"is a directory, not a {kind} file")])
         raw = p.read_bytes()
     except FileNotFoundError:
         raise SpecError(str(p), [SpecProblem("(file)", "no such file")]) from None
@@ -112,7 +113,7 @@ def read_text(path: str | FsPath) -> str:
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        message = f"not UTF-8 text (byte {exc.start} is 0x{raw[exc.start]:02x}); is it a spec?"
+        message = f"not UTF-8 text (byte {exc.start} is 0x{raw[exc.start]:02x}); is it a {kind}?"
         raise SpecError(str(p), [SpecProblem("(file)", message)]) from None
 
 

@@ -204,7 +204,7 @@ class LoadedStudy:
 def load_study(path: str | FsPath) -> LoadedStudy:
     """Read and validate a study file and every run's spec; raise :class:`SpecError`
     listing every problem (study lines first, then the runs' specs)."""
-    text = read_text(path)
+    text = read_text(path, "study")
     source = str(path)
     doc = _parse(text, source)
     try:
