@@ -519,12 +519,11 @@ def main(argv: list[str] | None = None) -> int:
         / 3600,
     }
     held_out_figure(numbers, out / "img" / "reproduction-held-out.png")
+    published = compact(stats.json_ready(numbers))
     previous = out / "reproduction.json"
     if previous.is_file():
-        print(same_as(json.loads(previous.read_text()), compact(stats.json_ready(numbers))))
-    (out / "reproduction.json").write_text(
-        json.dumps(compact(stats.json_ready(numbers)), indent=1, allow_nan=False) + "\n"
-    )
+        print(same_as(json.loads(previous.read_text()), published))
+    previous.write_text(json.dumps(published, indent=1, allow_nan=False) + "\n")
     print(write_document(numbers, out))
     return 0
 

@@ -358,8 +358,9 @@ def _head(pair: dict[str, Any]) -> str:
         return f"{a} is {relation} {b} on the {quantity} ({_better(pair)} is better)"
     unit = "seeds" if won["by_seed"] else "pairings of their runs"
     ci = pair["ci"]
-    if ci is not None and (ci["low"] > 0.0) != higher and not pair.get("within_noise"):
-        # b is the better one beyond noise: say so first, never "a is better ... in 1 of 4"
+    if ci is not None and (ci["low"] > 0.0) != higher:
+        # a CI reaches here only when it excludes 0: b is better beyond noise, so name b first
+        # (never "a is better than b in 1 of 4 seeds")
         return (
             f"{b} is better than {a} on the {quantity}; "
             f"{a} is {_better(pair)} in {won['wins']} of {won['of']} {unit}"

@@ -117,11 +117,15 @@ def run_study(
 
 
 def _lock(root: Path) -> RunLock:
-    try:
-        root.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise StoreError(f"{root}: cannot create the study directory ({exc.strerror})") from None
+    _make_dir(root)
     return RunLock(root).acquire()
+
+
+def _make_dir(path: Path) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"{path}: cannot create the study directory ({exc.strerror})") from None
 
 
 def _run_plan(
@@ -221,10 +225,7 @@ class _Recorded:
 
 
 def _write_study_files(loaded: LoadedStudy, root: Path) -> None:
-    try:
-        (root / "runs").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise StoreError(f"{root}: cannot create the study directory ({exc.strerror})") from None
+    _make_dir(root / "runs")
     atomic_write(root / "study.yaml", loaded.text.encode("utf-8"), what="writing study.yaml")
     status = _read_status(root)
     status.update(
