@@ -232,14 +232,15 @@ def explored(group: Group) -> dict[str, dict[str, dict[str, Any]]]:
     return {k: dict(sorted(v.items())) for k, v in out.items()}
 
 
-def _cross_track(group: Group) -> dict[str, list[float | None]]:
+def _cross_track(group: Group) -> dict[str, list[Any]]:
     """Per run, the cross-track error [m] (mean |y| from the path) of its initial design and
-    of its final design on the search episode, the episode the report's path figures draw."""
-    initial = [
-        (_role_row(r.path, "initial", "metrics") or {}).get("cross_track_error") for r in group.runs
-    ]
+    of its final design on the search episode, the episode the report's path figures draw;
+    where the initial design has none (it flipped the body over, say), why not."""
+    rows = [_role_evaluation(r.path, "initial") for r in group.runs]
+    initial = [dict(row.metrics).get("cross_track_error") if row else None for row in rows]
     final = [((r.best or {}).get("metrics") or {}).get("cross_track_error") for r in group.runs]
-    return {"initial": initial, "final": final}
+    failure = [row.failure if row else "no initial evaluation" for row in rows]
+    return {"initial": initial, "final": final, "initial_failure": failure}
 
 
 def paths_figure(name: str, groups: dict[str, list[Any]], out: Path) -> dict[str, Any] | None:
@@ -276,11 +277,16 @@ def paths_figure(name: str, groups: dict[str, list[Any]], out: Path) -> dict[str
 
 def _role_row(path: str, role: str, field: str) -> dict[str, Any] | None:
     """``field`` of a run's first evaluation of ``role`` (initial, standard)."""
+    row = _role_evaluation(path, role)
+    return dict(getattr(row, field)) if row is not None else None
+
+
+def _role_evaluation(path: str, role: str) -> Any:
     from roachevo.store import RunDir
 
     with RunDir.open(path).database(readonly=True) as db:
         rows = db.evaluations(role=role)
-    return dict(getattr(rows[0], field)) if rows else None
+    return rows[0] if rows else None
 
 
 def _held_out_numbers(entry: dict[str, Any]) -> dict[str, Any]:
@@ -500,7 +506,9 @@ def main(argv: list[str] | None = None) -> int:
         eq["curves"] = [c.as_dict() for c in eq["curves"]]
     numbers["eq3_3"] = eq
     numbers["transfers"] = entries
-    numbers["claims"] = claims(numbers)  # bench/reproduction_claims.py
+    # bench/reproduction_claims.py, on the numbers as published: the verdicts any reader can
+    # derive again from reproduction.json (``--from-json``), to the last printed digit
+    numbers["claims"] = claims(compact(stats.json_ready(numbers)))
     status = json.loads((studies.study_dir(loaded) / "study.json").read_text())
     finished = sum(len(v) for v in groups.values())
     numbers["study"] = {

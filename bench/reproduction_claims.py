@@ -480,7 +480,8 @@ def curved_finer_path(scen: dict, _: dict) -> Claim:
     rows = []
     for name in ("flat-curved", "hilly-curved"):
         for method, label in METHODS.items():
-            ct = (scen[name]["methods"].get(method) or {}).get("cross_track")
+            m = scen[name]["methods"].get(method) or {}
+            ct = m.get("cross_track")
             if not ct:
                 continue
             both = [
@@ -494,11 +495,25 @@ def curved_finer_path(scen: dict, _: dict) -> Claim:
             end = float(np.median([f for _, f in both]))
             rows.append(
                 f"{name} {label}: lower in {sum(f < i for i, f in both)} of {len(both)} seeds "
-                f"(median {start:.4f} -> {end:.4f} m)"
+                f"(median {start:.4f} -> {end:.4f} m)" + _unmeasured(ct, m["seeds"])
             )
     if not rows:
         return "not testable yet", rule, "no curved run with both designs' metrics"
     return "measured", rule, "; ".join(rows)
+
+
+def _unmeasured(ct: dict, seeds: list[int]) -> str:
+    """The seeds left out of a cross-track count, and why: an initial design that flipped the
+    body over has no path to measure, which no count of 'lower' should hide."""
+    why = ct.get("initial_failure") or [None] * len(ct["initial"])
+    out = [
+        f"seed {seed}: initial design failed ({why[k] or 'not measured'}), final {f:.4f} m"
+        if f is not None
+        else f"seed {seed}: not measured"
+        for k, (seed, i, f) in enumerate(zip(seeds, ct["initial"], ct["final"], strict=True))
+        if i is None or f is None
+    ]
+    return f"; {', '.join(out)}" if out else ""
 
 
 NOT_TESTABLE = {

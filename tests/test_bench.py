@@ -394,3 +394,24 @@ def test_similar_results_need_a_ci_inside_the_margin(monkeypatch) -> None:
     assert verdict(0.1 * margin, 0.9 * margin) == "not reproduced"  # a difference beyond noise
     assert verdict(-0.5 * margin, 0.5 * margin, same=False) == "not reproduced"  # other choices
     assert verdict(-0.5 * margin, 0.5 * margin, n=2).startswith("not testable yet")
+
+
+def test_finer_path_names_a_seed_whose_initial_design_has_no_path(monkeypatch) -> None:
+    """Fig. 5.14's claim counts seeds with both cross-track errors; a seed whose initial
+    design flipped over is named with its reason, not silently left out of the count."""
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    from reproduction_claims import curved_finer_path
+
+    ct = {
+        "initial": [0.05, None, 0.03],
+        "final": [0.015, 0.016, 0.04],
+        "initial_failure": [None, "body flipped", None],
+    }
+    scen = {
+        name: {"methods": {"reinforce": {"seeds": [0, 3, 7], "cross_track": ct}}}
+        for name in ("flat-curved", "hilly-curved")
+    }
+    verdict, _, text = curved_finer_path(scen, {})
+    assert verdict == "measured"
+    assert "flat-curved REINFORCE: lower in 1 of 2 seeds (median 0.0400 -> 0.0275 m)" in text
+    assert "seed 3: initial design failed (body flipped), final 0.0160 m" in text

@@ -409,6 +409,8 @@ def test_validated_runs_compare_their_held_out_objective(tmp_path: Path) -> None
     labels = [line.get_label() for line in fig.axes[0].get_lines()]
     assert "v: validated objective" in labels
     assert "group: validated objective (median of 2 of 5 runs)" in labels
+    ends = [line.get_xdata()[0] for line in fig.axes[0].get_lines() if line.get_marker() == "D"]
+    assert len(ends) == len(set(ends)) == 2  # side by side, neither diamond hides the other
     assert "validated" in fig.axes[0].get_ylabel() and "search" in fig.axes[0].get_ylabel()
 
 

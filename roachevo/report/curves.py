@@ -164,11 +164,14 @@ def learning_figure(records: Sequence[CurveRecord]) -> Any:
 
 
 def _validated_markers(ax: Any, records: Sequence[CurveRecord], colours: list[str], x: str) -> None:
-    """A diamond at the end of each validated group's curve: its validated objective."""
-    for record, colour in zip(records, colours, strict=True):
+    """A diamond at the end of each validated group's curve: its validated objective. Groups
+    often end at the same generation with close values, so the k-th diamond sits k x 2 % of
+    the axis span to the right of its curve's end, where none hides another."""
+    span = max((float(getattr(r, x)[-1]) for r in records if r.generation), default=1.0)
+    for k, (record, colour) in enumerate(zip(records, colours, strict=True)):
         if record.validated is None or not record.generation:
             continue
-        end = float(getattr(record, x)[-1])
+        end = float(getattr(record, x)[-1]) + k * 0.02 * span
         label = f"{record.label}: validated objective"
         if record.seeds > 1:
             label += f" (median of {record.validated_runs} of {record.seeds} runs)"
