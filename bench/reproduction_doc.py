@@ -258,10 +258,12 @@ def transfer_section(entries: list[dict]) -> list[str]:
         "The report's validation (its chapter 4) reruns the algorithm on curved paths and "
         "prints no transfer score. Here every final design of a straight-path run is "
         "re-evaluated on the curved scenario of the same ground, beside the standard leg "
-        "(deterministic scenarios: one episode each).",
+        "(deterministic scenarios: one episode each). One episode has no error bar, so a "
+        "design below the standard here is not shown better: the held-out tables above are "
+        "the validated comparison.",
         "",
         "| trained on | evaluated on | group | seeds | standard [-] | designs, median [-] "
-        "| median minus standard [-] | seeds better than standard |",
+        "| median minus standard [-] | seeds below the standard (one episode) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
