@@ -258,8 +258,8 @@ def paths_figure(name: str, groups: dict[str, list[Any]], out: Path) -> dict[str
     run = RunDir.open(planned[0].path)
     spec = run.loaded_spec().spec
     scenario = Scenario.from_spec(spec)
+    initial = _role_evaluation(planned[0].path, "initial")
     with run.database(readonly=True) as db:
-        initial = next(iter(db.evaluations(role="initial")), None)
         best = run_best_row(run, db)
     tracks, shown = {}, {}
     for label, row in (("initial design", initial), ("final design (actor-critic)", best)):
@@ -506,9 +506,11 @@ def main(argv: list[str] | None = None) -> int:
         eq["curves"] = [c.as_dict() for c in eq["curves"]]
     numbers["eq3_3"] = eq
     numbers["transfers"] = entries
+    published = compact(stats.json_ready(numbers))
     # bench/reproduction_claims.py, on the numbers as published: the verdicts any reader can
     # derive again from reproduction.json (``--from-json``), to the last printed digit
-    numbers["claims"] = claims(compact(stats.json_ready(numbers)))
+    numbers["claims"] = claims(published)
+    published["claims"] = compact(stats.json_ready(numbers["claims"]))
     status = json.loads((studies.study_dir(loaded) / "study.json").read_text())
     finished = sum(len(v) for v in groups.values())
     numbers["study"] = {
@@ -526,8 +528,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         / 3600,
     }
+    published["study"] = compact(stats.json_ready(numbers["study"]))
     held_out_figure(numbers, out / "img" / "reproduction-held-out.png")
-    published = compact(stats.json_ready(numbers))
     previous = out / "reproduction.json"
     if previous.is_file():
         print(same_as(json.loads(previous.read_text()), published))

@@ -98,8 +98,12 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     return lines + [""]
 
 
-PATH_FIGURES = {"flat-straight": "5.3", "hilly-straight": "5.9", "flat-curved": "5.14"}
-PATH_FIGURES["hilly-curved"] = "5.19"
+PATH_FIGURES = {
+    "flat-straight": "5.3",
+    "hilly-straight": "5.9",
+    "flat-curved": "5.14",
+    "hilly-curved": "5.19",
+}
 
 
 def paths_section(name: str, s: dict[str, Any]) -> list[str]:
