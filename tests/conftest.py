@@ -30,6 +30,51 @@ def pytest_configure(config: pytest.Config) -> None:
         ensure_gl()
 
 
+def _cache_cli_commands() -> None:
+    """typer's CliRunner rebuilds the click command tree of ``app`` at every ``invoke`` (about
+    40 ms, more than most commands the suite invokes take): build it once per app object.
+    What a command's body calls is looked up when it runs, so monkeypatching still applies."""
+    import typer.testing
+
+    build = getattr(typer.testing, "_get_command", None)
+    if build is None or getattr(build, "cached", False):
+        return
+    built: dict[int, tuple[object, object]] = {}
+
+    def cached(app: object) -> object:
+        if id(app) not in built:
+            built[id(app)] = (app, build(app))  # app kept alive, so its id is never reused
+        return built[id(app)][1]
+
+    cached.cached = True  # type: ignore[attr-defined]
+    typer.testing._get_command = cached
+
+
+_cache_cli_commands()
+
+
+SHARED_SETUP = {
+    "test_front_cli",
+    "test_front_report",
+    "test_model_check",
+    "test_pareto",
+    "test_ray_backend",
+    "test_render_export",
+    "test_report_cli",
+    "test_study",
+}
+"""Modules whose module-scoped fixtures make runs (3-14 s each; the Ray module starts a
+cluster): under ``pytest -n`` (pytest-xdist, ``--dist loadgroup`` in pyproject.toml) each
+runs on one worker, so its fixtures are made once, not once per worker."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        module = getattr(item, "module", None)
+        if module is not None and module.__name__.rsplit(".", 1)[-1] in SHARED_SETUP:
+            item.add_marker(pytest.mark.xdist_group(module.__name__))
+
+
 @pytest.fixture
 def write(tmp_path: Path):
     """Write text to a file in a temporary directory and return its path."""

@@ -250,8 +250,8 @@ def test_sigterm_of_run_seeds_resumes_the_interrupted_seed_and_skips_finished_on
     }
     assert status == {0: "finished", 1: "interrupted"}
     assert not (runs / "quickstart-s2").exists()
-    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stderr
+    again = run_cli(*args, "--runs-dir", str(runs))  # the same command, in this process
+    assert again.exit_code == 0, again.stderr
     assert f"{runs / 'quickstart-s0'}: already finished" in again.stderr
     for k in (0, 1, 2):
         assert run_rows(runs / f"quickstart-s{k}") == run_rows(ref / f"quickstart-s{k}")

@@ -32,22 +32,29 @@ class YamlProblem(RoachevoError):
         self.column = column
 
 
-class _Loader(yaml.SafeLoader):
-    """Safe loader that also reads ``1e-3``, ``5E+2`` and ``.5`` as floats."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-        |[-+]?\.(?:inf|Inf|INF)
-        |\.(?:nan|NaN|NAN))$""",
-        re.X,
-    ),
-    list("-+0123456789."),
+FLOAT = re.compile(
+    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""",
+    re.X,
 )
+"""Also floats: ``1e-3``, ``5E+2`` and ``.5`` (YAML 1.2 style)."""
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading :data:`FLOAT` as floats; its error messages name the
+    offending character or alias, so a document libyaml refuses is read again with it."""
+
+
+class _FastLoader(getattr(yaml, "CSafeLoader", _Loader)):  # type: ignore[misc]
+    """The same rules on libyaml's parser where PyYAML was built with it: about 8x faster,
+    the same nodes and marks, terser messages."""
+
+
+for _cls in {_Loader, _FastLoader}:
+    _cls.add_implicit_resolver("tag:yaml.org,2002:float", FLOAT, list("-+0123456789."))
 
 
 @dataclass
@@ -63,8 +70,17 @@ def parse(text: str) -> Document:
     """Parse one YAML document safely, recording where each key and value starts."""
     if len(text) > MAX_BYTES:
         raise YamlProblem(f"file is larger than {MAX_BYTES // 1000} kB; a spec is much smaller")
+    if _FastLoader is not _Loader:
+        try:
+            return _parse_with(_FastLoader, text)
+        except YamlProblem:
+            pass  # the problem is said in PyYAML's words, which name what was found
+    return _parse_with(_Loader, text)
+
+
+def _parse_with(loader_class: type[yaml.SafeLoader], text: str) -> Document:
     try:
-        loader = _Loader(text)
+        loader = loader_class(text)
     except yaml.YAMLError as exc:
         raise YamlProblem(f"invalid YAML: {exc}") from None
     try:
