@@ -14,7 +14,8 @@ floats (``math.inf`` allowed: a run whose every evaluation failed) and return pl
 - :func:`t_interval`: the Student-t confidence interval of a mean,
   ``mean +- t_{0.975, n-1} s / sqrt(n)``.
 - :func:`paired_difference`: the paired difference of two designs on the same episodes, its
-  t-interval and the two-sided paired t-test's p-value (Student 1908; ``scipy.stats.ttest_rel``).
+  t-interval and the two-sided paired t-test's p-value (Student 1908; ``scipy.stats.ttest_rel``'s
+  value, from ``scipy.special``'s t distribution, which imports in half the time).
 - :func:`episode_spread`: mean, standard deviation and range of per-episode values.
 - :func:`spearman_interval`: Spearman's rank correlation of two paired samples (``math.inf``,
   a failed evaluation, ranks last, ties averaged; ``scipy.stats.spearmanr``) and its
@@ -247,12 +248,12 @@ def bootstrap_median_difference(
 def t_interval(values: Sequence[float], level: float = T_LEVEL) -> tuple[float, float] | None:
     """Student-t confidence interval of the mean (95 % by default); ``None`` for fewer than 2
     values."""
-    from scipy import stats
+    from scipy.special import stdtrit  # Student's t quantile; scipy.stats costs 1 s more
 
     if len(values) < 2:
         return None
     arr = np.asarray(values, dtype=float)
-    half = float(stats.t.ppf(0.5 + level / 2, len(arr) - 1)) * float(arr.std(ddof=1))
+    half = float(stdtrit(len(arr) - 1, 0.5 + level / 2)) * float(arr.std(ddof=1))
     half /= math.sqrt(len(arr))
     mean = float(arr.mean())
     return mean - half, mean + half
@@ -263,8 +264,6 @@ def paired_difference(design: Sequence[float], standard: Sequence[float]) -> dic
 
     ``verdict`` is ``better`` / ``worse`` when the interval excludes 0, else ``within noise``;
     with fewer than 2 pairs it is ``not tested``."""
-    from scipy import stats
-
     pairs = [
         (a, b)
         for a, b in zip(design, standard, strict=True)
@@ -284,7 +283,7 @@ def paired_difference(design: Sequence[float], standard: Sequence[float]) -> dic
     if np.ptp(diffs) == 0.0:  # identical differences: the test is undefined, the sign is not
         out["p"] = 0.0 if diffs[0] != 0.0 else 1.0
     else:
-        out["p"] = float(stats.ttest_rel([a for a, _ in pairs], [b for _, b in pairs]).pvalue)
+        out["p"] = paired_t_p(diffs)
     if ci[1] < 0.0:
         out["verdict"] = "better"
     elif ci[0] > 0.0:
@@ -292,6 +291,17 @@ def paired_difference(design: Sequence[float], standard: Sequence[float]) -> dic
     else:
         out["verdict"] = "within noise"
     return out
+
+
+def paired_t_p(diffs: Sequence[float]) -> float:
+    """Two-sided p-value of the paired t-test (Student 1908) of the differences ``diffs``
+    (at least 2, not all equal): ``t = mean / (s / sqrt(n))`` on ``n - 1`` degrees of
+    freedom, ``p = 2 F(-|t|)``; ``scipy.stats.ttest_rel``'s value to rounding."""
+    from scipy.special import stdtr  # Student's t distribution function
+
+    arr = np.asarray(diffs, dtype=float)
+    t = float(arr.mean()) / (float(arr.std(ddof=1)) / math.sqrt(arr.size))
+    return float(min(1.0, 2.0 * stdtr(arr.size - 1, -abs(t))))
 
 
 def episode_spread(values: Values) -> dict[str, float | int | None]:

@@ -210,13 +210,23 @@ def test_failed_evaluations_rank_last(kind: str) -> None:
     assert math.isfinite(value) and value == objective(genome)
 
 
+SHORTER = {"gp": (2, 3)}
+"""(generations, iterations) where a method's asks are slow: a GP ask of 8 trials takes about
+3 s (a model fit and an acquisition search per trial), and 2 generations of 3 x 8 give it 2
+model-based asks after its 10 random startup trials (its median best is 0.09 where random's
+own best is 0.36)."""
+
+
 def best_after(kind: str, seed: int) -> tuple[float, list[float]]:
-    """Algorithm 2, 3 generations of 4 x 8 evaluations; the best value and every value."""
-    opt, values = create(space_of(kind), options(kind, population=8, iterations=4), seed), []
+    """Algorithm 2, 3 generations of 4 x 8 evaluations (or SHORTER's); the best value and
+    every value."""
+    generations, iterations = SHORTER.get(kind, (3, 4))
+    opt = create(space_of(kind), options(kind, population=8, iterations=iterations), seed)
+    values: list[float] = []
     candidate = CANDIDATE
-    for _ in range(3):
+    for _ in range(generations):
         opt.start(candidate)
-        for _ in range(4):
+        for _ in range(iterations):
             genomes = opt.ask()
             told = [objective(g) for g in genomes]
             tell(opt, genomes, told)
