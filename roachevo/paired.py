@@ -1,0 +1,205 @@
+"""Statistics for paired experiments: runs of one seed compared seed by seed, and families of
+verdicts adjusted for multiplicity.
+
+Runs of the same seed share their random start and their held-out episodes, so two methods
+(or two arms of a study) are compared on the per-seed differences ``d_s = a_s - b_s``; the
+replicate is the seed, never an episode pooled across seeds.
+
+- :func:`paired_seeds`: for the differences of the finite pairs,
+
+  - the mean and its Student-t 95 % interval, ``mean +- t_{0.975, n-1} s / sqrt(n)``
+    (:func:`roachevo.stats.t_interval`);
+  - Wilcoxon's signed-rank test, two-sided and exact (Wilcoxon 1945; ``scipy.stats.wilcoxon``,
+    ``method="exact"``; zero differences dropped, as Wilcoxon did), the verdict's test;
+  - the exact two-sided sign test, ``p = min(1, 2 P(X <= min(k, n - k)))`` for ``k`` positive
+    of ``n`` non-zero differences, ``X ~ Binomial(n, 1/2)``;
+  - ``min_p``: the smallest two-sided p the signed-rank test can give with ``n`` pairs,
+    ``2 / 2^n`` (all differences of one sign): 0.0625 at 5 seeds;
+  - ``detectable``: the smallest mean difference the paired t-test detects with 80 % power at
+    level 0.05 two-sided, from the observed standard deviation ``s`` of the differences,
+    ``(t_{0.975, n-1} + t_{0.80, n-1}) s / sqrt(n)`` (the usual t approximation of the
+    noncentral t; Cohen 1988, ch. 2).
+
+- :func:`holm` (Holm 1979) and :func:`benjamini_hochberg` (Benjamini & Hochberg 1995) adjust a
+  family's p-values: Holm controls the family-wise error rate (confirmatory tables), BH the
+  false discovery rate (exploratory tables, which then say so).
+
+- :func:`verdict` words one adjusted result: ``better`` / ``worse`` only when the adjusted p is
+  below ``alpha``; otherwise ``too few seeds to tell`` when the test could not reach ``alpha``
+  at all with ``n`` pairs, or could not detect a difference of ``resolution`` (1 % of the
+  reference value, by default) at 80 % power; otherwise ``within noise``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from roachevo.stats import t_interval
+
+ALPHA = 0.05
+POWER = 0.80
+RESOLUTION = 0.01  # the difference a verdict must be able to see: 1 % of the reference value
+SIGNED_RANK = "two-sided exact Wilcoxon signed-rank test of the per-seed differences"
+SIGN = "two-sided exact sign test of the per-seed differences"
+T_CI = "Student-t 95 % interval of the mean per-seed difference"
+
+
+@dataclass(frozen=True)
+class PairedSeeds:
+    """The per-seed comparison of ``a`` against ``b`` (``a - b``; negative: a lower)."""
+
+    n: int  # finite pairs: the seeds compared
+    mean: float | None
+    ci: tuple[float, float] | None
+    p: float | None  # signed-rank p, the verdict's
+    sign_p: float | None
+    min_p: float | None
+    detectable: float | None  # [units of a and b]; None below 2 pairs or for constant d
+    positive: int  # differences > 0
+    negative: int  # differences < 0
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "n": self.n,
+            "mean": self.mean,
+            "ci": list(self.ci) if self.ci else None,
+            "p": self.p,
+            "sign_p": self.sign_p,
+            "min_p": self.min_p,
+            "detectable": self.detectable,
+            "positive": self.positive,
+            "negative": self.negative,
+            "test": SIGNED_RANK,
+            "ci_method": T_CI,
+        }
+
+
+def paired_seeds(a: Sequence[float], b: Sequence[float]) -> PairedSeeds:
+    """Compare ``a[i]`` with ``b[i]`` (the same seed); pairs with a non-finite side are left
+    out."""
+    if len(a) != len(b):
+        raise ValueError(f"a has {len(a)} values and b {len(b)}: a paired test needs pairs")
+    d = np.array(
+        [x - y for x, y in zip(a, b, strict=True) if math.isfinite(x) and math.isfinite(y)],
+        dtype=float,
+    )
+    n = int(d.size)
+    positive, negative = int((d > 0).sum()), int((d < 0).sum())
+    if n == 0:
+        return PairedSeeds(0, None, None, None, None, None, None, 0, 0)
+    mean = float(d.mean())
+    ci = t_interval(list(d)) if n >= 2 else None
+    return PairedSeeds(
+        n,
+        mean,
+        ci,
+        signed_rank_p(d),
+        sign_test_p(positive, negative),
+        min_signed_rank_p(n),
+        detectable_difference(d),
+        positive,
+        negative,
+    )
+
+
+def signed_rank_p(d: np.ndarray) -> float | None:
+    """Two-sided exact signed-rank p of ``d``; 1.0 when every difference is 0, None when
+    there are none."""
+    nonzero = d[d != 0]
+    if d.size == 0:
+        return None
+    if nonzero.size == 0:
+        return 1.0
+    from scipy.stats import wilcoxon
+
+    return float(wilcoxon(nonzero, method="exact").pvalue)
+
+
+def sign_test_p(positive: int, negative: int) -> float | None:
+    """Exact two-sided sign test of ``positive`` against ``negative`` non-zero differences."""
+    n = positive + negative
+    if n == 0:
+        return None
+    k = min(positive, negative)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2**n
+    return min(1.0, 2.0 * tail)
+
+
+def min_signed_rank_p(n: int) -> float:
+    """The smallest two-sided p of the exact signed-rank (and sign) test with ``n`` pairs."""
+    return min(1.0, 2.0 / 2**n)
+
+
+def detectable_difference(
+    d: np.ndarray, alpha: float = ALPHA, power: float = POWER
+) -> float | None:
+    """Smallest mean difference a paired t-test on ``len(d)`` pairs detects with ``power``."""
+    if d.size < 2:
+        return None
+    s = float(d.std(ddof=1))
+    if s == 0.0:
+        return None
+    from scipy.special import stdtrit
+
+    df = d.size - 1
+    return (float(stdtrit(df, 1 - alpha / 2)) + float(stdtrit(df, power))) * s / math.sqrt(d.size)
+
+
+def holm(p: Sequence[float | None]) -> list[float | None]:
+    """Holm's step-down adjusted p-values (None stays None and is not counted)."""
+    index = [i for i, v in enumerate(p) if v is not None]
+    m = len(index)
+    out: list[float | None] = [None] * len(p)
+    running = 0.0
+    for rank, i in enumerate(sorted(index, key=lambda j: p[j])):  # type: ignore[arg-type, return-value]
+        value = p[i]
+        assert value is not None
+        running = max(running, min(1.0, (m - rank) * value))
+        out[i] = running
+    return out
+
+
+def benjamini_hochberg(p: Sequence[float | None]) -> list[float | None]:
+    """Benjamini-Hochberg adjusted p-values (q-values); None stays None."""
+    index = [i for i, v in enumerate(p) if v is not None]
+    m = len(index)
+    out: list[float | None] = [None] * len(p)
+    running = 1.0
+    ordered = sorted(index, key=lambda j: p[j], reverse=True)  # type: ignore[arg-type, return-value]
+    for position, i in enumerate(ordered):
+        value = p[i]
+        assert value is not None
+        rank = m - position  # 1-based rank in ascending order
+        running = min(running, value * m / rank)
+        out[i] = min(1.0, running)
+    return out
+
+
+def verdict(
+    result: PairedSeeds,
+    adjusted_p: float | None,
+    reference: float | None = None,
+    *,
+    alpha: float = ALPHA,
+    resolution: float = RESOLUTION,
+    lower_is_better: bool = True,
+) -> str:
+    """``better`` / ``worse`` (a against b) after adjustment, else ``too few seeds to tell``
+    or ``within noise`` (see the module docstring); ``not tested`` below 2 pairs."""
+    if result.n < 2 or result.mean is None:
+        return "not tested"
+    if adjusted_p is not None and adjusted_p < alpha and result.mean != 0.0:
+        a_lower = result.mean < 0.0
+        return "better" if a_lower == lower_is_better else "worse"
+    if result.min_p is not None and result.min_p >= alpha:
+        return "too few seeds to tell"
+    detectable = result.detectable
+    if reference is not None and detectable is not None:
+        return (
+            "too few seeds to tell" if detectable > resolution * abs(reference) else "within noise"
+        )
+    return "within noise"
