@@ -16,7 +16,10 @@ rate as a fraction of the floor's; goal >= 0.8x at G = 8 on flat and on hills), 
 the run's first finished batch of evaluations (see ``bench/run.py``), and the peak memory of
 the run's main process. Run from the repository root::
 
-    python bench/end_to_end.py [--generations 8] [--repeats 3]
+    python bench/end_to_end.py [--generations 8] [--repeats 3] [--steps 0]
+
+``--steps N`` shortens every episode to N control steps (a smoke test; the ratio quoted is at
+the specs' own episodes).
 """
 
 from __future__ import annotations
@@ -113,6 +116,7 @@ def main() -> int:
     parser.add_argument("--generations", type=int, default=8, help="generations per run")
     parser.add_argument("--repeats", type=int, default=3, help="best of N floor timings")
     parser.add_argument("--only", choices=sorted(SPECS), help="one scenario only")
+    parser.add_argument("--steps", type=int, default=0, help="episode steps (0 = the spec's)")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     print(
@@ -124,6 +128,7 @@ def main() -> int:
             continue
         with tempfile.TemporaryDirectory() as runs:
             sets = [f"evolution.generations={args.generations}", "validation.episodes=0"]
+            sets += [f"episode.steps={args.steps}"] if args.steps else []
             r = whole.one_run(ROOT / "examples" / name, "process", 2, sets, keep=Path(runs))
             floor, n = c_floor_wall(Path(runs) / r["name"], args.repeats)
         print(

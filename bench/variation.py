@@ -12,6 +12,7 @@ second and the ratio robust / nominal. Run from the repository root::
 
     python bench/variation.py                    # flat and hills, 3 generations, 2 workers
     python bench/variation.py --generations 1 --terrain flat
+    python bench/variation.py --generations 1 --terrain flat --population 2 --iterations 1
 """
 
 from __future__ import annotations
@@ -32,14 +33,21 @@ PAIRS = {
 }
 
 
-def timed_run(spec: str, generations: int, workers: int, episodes: int) -> dict[str, float]:
+def timed_run(
+    spec: str,
+    generations: int,
+    workers: int,
+    episodes: int,
+    population: int = 8,
+    iterations: int = 4,
+) -> dict[str, float]:
     """Run ``examples/spec`` in a fresh process; wall time [s] and episodes simulated."""
     overrides = [
         f"evolution.generations={generations}",
         f"evaluation.episodes={episodes}",
         "validation.episodes=0",
         "evaluation.backend=process",
-        "optimiser={kind: random, population: 8, iterations: 4}",
+        f"optimiser={{kind: random, population: {population}, iterations: {iterations}}}",
     ]
     with tempfile.TemporaryDirectory() as runs:
         cmd = [sys.executable, "-m", "roachevo", "run", str(ROOT / "examples" / spec)]
@@ -61,12 +69,15 @@ def main() -> None:
     parser.add_argument("--generations", type=int, default=3)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--terrain", choices=sorted(PAIRS), nargs="+", default=sorted(PAIRS))
+    parser.add_argument("--population", type=int, default=8, help="designs per iteration")
+    parser.add_argument("--iterations", type=int, default=4, help="iterations per generation")
     args = parser.parse_args()
     print(f"{'terrain':8} {'run':8} {'episodes':>9} {'wall s':>8} {'episodes/s':>11}")
     for terrain in args.terrain:
         nominal_spec, robust_spec = PAIRS[terrain]
-        nominal = timed_run(nominal_spec, args.generations, args.workers, 4)
-        robust = timed_run(robust_spec, args.generations, args.workers, 4)
+        budget = (args.generations, args.workers, 4, args.population, args.iterations)
+        nominal = timed_run(nominal_spec, *budget)
+        robust = timed_run(robust_spec, *budget)
         for label, r in (("nominal", nominal), ("robust", robust)):
             print(f"{terrain:8} {label:8} {r['episodes']:9.0f} {r['wall']:8.1f} {r['rate']:11.1f}")
         print(

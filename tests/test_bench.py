@@ -2,7 +2,10 @@
 
 Their numbers are not checked here (speed is a benchmark's business, not a test's); what is
 checked is that each script runs on a small budget and prints its table with sane values.
-Those runs are marked slow; the unit tests of the reproduction page's rules are not.
+Those runs are marked slow; the unit tests of the reproduction page's rules are not. A script
+that simulates in its own process, or rereads a saved result, runs in this one
+(``bench_here``: MuJoCo, torch and the rest imported once, not once per script); those timing
+fresh processes and their own worker pools run as ``python bench/X.py`` (``_bench``).
 """
 
 from __future__ import annotations
@@ -10,8 +13,10 @@ from __future__ import annotations
 import json
 import os
 import re
+import runpy
 import subprocess
 import sys
+from collections.abc import Callable
 
 import pytest
 
@@ -32,9 +37,37 @@ def _bench(*args: str) -> str:
     return result.stdout
 
 
+@pytest.fixture
+def bench_here(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> Callable[..., str]:
+    """``python bench/ARGS`` run in this process: the script's own ``__main__`` code, with the
+    argv, working directory, path (bench/ first) and ``OMP_NUM_THREADS=1`` that ``_bench``
+    gives it, and its stdout returned. For the scripts that simulate in their own process or
+    reread a saved result (the worker pools they start are fresh processes either way): the
+    imports a fresh interpreter pays (MuJoCo, torch, scipy, matplotlib) are paid once."""
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    monkeypatch.chdir(ROOT)
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+
+    def run(*args: str) -> str:
+        script = str(ROOT / "bench" / args[0])
+        monkeypatch.setattr(sys, "argv", [script, *args[1:]])
+        capsys.readouterr()
+        try:
+            runpy.run_path(script, run_name="__main__")
+        except SystemExit as exc:
+            assert exc.code in (0, None), exc.code
+        return capsys.readouterr().out
+
+    return run
+
+
 @pytest.mark.slow
-def test_timestep_study_compares_each_step_with_the_finest() -> None:
-    out = _bench("timestep.py", "--designs", "8", "--substeps", "1", "2", "--spec", "quickstart")
+def test_timestep_study_compares_each_step_with_the_finest(bench_here) -> None:
+    out = bench_here(
+        "timestep.py", "--designs", "8", "--substeps", "1", "2", "--spec", "quickstart"
+    )
     assert "reference = 1.5 ms x 2" in out
     rows = [line.split() for line in out.splitlines() if re.match(r"\s+\d+\.\d+ ms ", line)]
     assert [row[0] for row in rows] == ["3.00", "1.50"]
@@ -80,8 +113,8 @@ def test_startup_bench_times_each_case_against_the_bare_interpreter() -> None:
 
 
 @pytest.mark.slow
-def test_breakdown_bench_splits_an_episode_into_parts() -> None:
-    out = _bench("breakdown.py", "--spec", "flat-straight", "--repeats", "1")
+def test_breakdown_bench_splits_an_episode_into_parts(bench_here) -> None:
+    out = bench_here("breakdown.py", "--spec", "flat-straight", "--repeats", "1")
     assert "flat-straight, physics step 1 ms x 3, 800 control steps" in out
     ms = {}
     for line in out.splitlines()[2:]:
@@ -99,8 +132,8 @@ def test_breakdown_bench_splits_an_episode_into_parts() -> None:
 
 
 @pytest.mark.slow
-def test_walker_bench_prints_every_section_for_flat_and_hills() -> None:
-    out = _bench("walker.py", "--repeats", "1")
+def test_walker_bench_prints_every_section_for_flat_and_hills(bench_here) -> None:
+    out = bench_here("walker.py", "--repeats", "1")
     for header in ("build", "episode", "solver", "calls"):
         assert re.search(rf"^{header} +flat +hills$", out, re.MULTILINE)
     values = {
@@ -117,8 +150,8 @@ def test_walker_bench_prints_every_section_for_flat_and_hills() -> None:
 
 
 @pytest.mark.slow
-def test_gait_bench_describes_the_standard_robot() -> None:
-    out = _bench("gait.py", "--section", "terrain", "servos", "cones", "path")
+def test_gait_bench_describes_the_standard_robot(bench_here) -> None:
+    out = bench_here("gait.py", "--section", "terrain", "servos", "cones", "path")
     speed, tilt = (float(v) for v in re.search(r"^flat +(\S+) +(\S+)", out, re.M).groups())
     assert 0.1 < speed < 0.4 and tilt < 45.0  # [m/s], [deg]
     assert re.search(r"at the limit \d+\.\d% of the time", out)
@@ -130,7 +163,8 @@ def test_gait_bench_describes_the_standard_robot() -> None:
 
 @pytest.mark.slow
 def test_variation_bench_prints_rates_and_the_ratio() -> None:
-    out = _bench("variation.py", "--generations", "1", "--terrain", "flat")
+    budget = ["--generations", "1", "--population", "2", "--iterations", "1", "--workers", "1"]
+    out = _bench("variation.py", *budget, "--terrain", "flat")
     rows = [line.split() for line in out.splitlines() if line.startswith("flat ")]
     nominal, robust, ratio = rows
     assert nominal[1] == "nominal" and robust[1] == "robust"
@@ -145,12 +179,14 @@ def test_variation_bench_prints_rates_and_the_ratio() -> None:
 
 
 @pytest.mark.slow
-def test_variation_study_validates_every_run_on_the_same_held_out_episodes(tmp_path) -> None:
+def test_variation_study_validates_every_run_on_the_same_held_out_episodes(
+    tmp_path, bench_here
+) -> None:
     out_file = tmp_path / "study.json"
-    args = ["--terrain", "flat", "--seeds", "1", "--generations", "1", "--population", "3"]
-    args += ["--iterations", "1", "--top-k", "2", "--episodes", "3", "--confirm", "3"]
-    args += ["--out", str(out_file)]
-    _bench("variation_study.py", *args)
+    args = ["--terrain", "flat", "--seeds", "1", "--generations", "1", "--population", "2"]
+    args += ["--iterations", "1", "--top-k", "2", "--episodes", "2", "--confirm", "2"]
+    args += ["--workers", "1", "--out", str(out_file)]
+    bench_here("variation_study.py", *args)
     import json
 
     data = json.loads(out_file.read_text())
@@ -165,9 +201,11 @@ def test_variation_study_validates_every_run_on_the_same_held_out_episodes(tmp_p
 
 
 @pytest.mark.slow
-def test_optimisers_bench_compares_at_equal_budget_and_reprints_its_json(tmp_path) -> None:
+def test_optimisers_bench_compares_at_equal_budget_and_reprints_its_json(
+    tmp_path, bench_here
+) -> None:
     out_file = tmp_path / "optimisers.json"
-    out = _bench("optimisers.py", "--quick", "--out", str(out_file))
+    out = bench_here("optimisers.py", "--quick", "--out", str(out_file))
     import json
 
     data = json.loads(out_file.read_text())
@@ -187,16 +225,16 @@ def test_optimisers_bench_compares_at_equal_budget_and_reprints_its_json(tmp_pat
     assert front["hypervolume_trace"][-1] == front["search_hypervolume"]
     assert "| hill_climb | per_generation |" in out and "| nsga2 | never |" in out
     assert "not tested (1 seeds)" in out  # one seed gives no verdict
-    reprinted = _bench("optimisers.py", "--summary", str(out_file))
+    reprinted = bench_here("optimisers.py", "--summary", str(out_file))
     assert reprinted.strip() == out.strip().split("\n", 3)[3].strip()
 
 
 @pytest.mark.slow
-def test_codesign_bench_pairs_every_arm_on_the_same_held_out_episodes(tmp_path) -> None:
+def test_codesign_bench_pairs_every_arm_on_the_same_held_out_episodes(tmp_path, bench_here) -> None:
     import json
 
     out_file = tmp_path / "codesign.json"
-    out = _bench("codesign.py", "--quick", "--out", str(out_file))
+    out = bench_here("codesign.py", "--quick", "--out", str(out_file))
 
     def no_nan(name: str) -> None:
         raise AssertionError(f"{name} in the JSON")
@@ -221,13 +259,14 @@ def test_codesign_bench_pairs_every_arm_on_the_same_held_out_episodes(tmp_path) 
     dead = [r for r in rows if not r["active"]]
     assert dead and all(r["range"] == 0 for r in dead)  # genes without effect change nothing
     assert "| codesign - tips | pooled (2 pairs) |" in out
-    reprinted = _bench("codesign.py", "--summary", str(out_file))
+    reprinted = bench_here("codesign.py", "--summary", str(out_file))
     assert reprinted.strip() in out
 
 
 @pytest.mark.slow
 def test_end_to_end_bench_replays_the_runs_own_episodes() -> None:
-    out = _bench("end_to_end.py", "--only", "flat", "--generations", "1", "--repeats", "1")
+    args = ["--only", "flat", "--generations", "1", "--repeats", "1", "--steps", "100"]
+    out = _bench("end_to_end.py", *args)
     (row,) = [line.split() for line in out.splitlines() if line.startswith("flat")]
     # scenario, episodes, run [s], C floor [s], ratio, first batch [s], peak MiB
     assert int(row[1]) == 16 * 4 + 2  # one generation's search designs, the standard, the initial
@@ -242,10 +281,10 @@ def test_end_to_end_bench_replays_the_runs_own_episodes() -> None:
 
 
 @pytest.mark.slow
-def test_physics_bench_prints_the_calibration_tables(tmp_path) -> None:
+def test_physics_bench_prints_the_calibration_tables(tmp_path, bench_here) -> None:
     """bench/physics.py --quick (flat ground, 300 steps): every table printed; the stand on the
     datasheet line; the motors slower and drawing more current under 0.8 kg, the servo not."""
-    out = _bench("physics.py", "--quick", "--json", str(tmp_path / "physics.json"))
+    out = bench_here("physics.py", "--quick", "--json", str(tmp_path / "physics.json"))
     for title in (
         "Test stand against the datasheet line",
         "Speed against commanded leg frequency: flat-straight",
@@ -268,7 +307,7 @@ def test_physics_bench_prints_the_calibration_tables(tmp_path) -> None:
 
 
 @pytest.mark.slow
-def test_reproduction_publishes_a_partial_report_study(tmp_path, monkeypatch) -> None:
+def test_reproduction_publishes_a_partial_report_study(tmp_path, bench_here) -> None:
     """bench/reproduction.py on the report's grid shrunk to one seed and one generation of
     tiny episodes: every section, figure and claim is written, and held-out numbers come
     from the transfers of the finished runs only."""
@@ -282,8 +321,9 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path, monkeypatch) ->
         "evolution.generations": 1,
         "optimiser.population": 2,
         "optimiser.iterations": 1,
-        "episode.steps": 200,
+        "episode.steps": 100,
         "evaluation.workers": 2,
+        "validation.episodes": 0,  # held-out numbers come from the transfers, not the runs
     }
     for scenario in data["scenarios"].values():
         scenario["spec"] = str(ROOT / "examples" / scenario["spec"])
@@ -293,15 +333,18 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path, monkeypatch) ->
         transfer["episodes"] = 2
     study = tmp_path / "study.yaml"
     study.write_text(yaml.safe_dump(data))
-    result = subprocess.run(
-        [sys.executable, "-m", "roachevo", "study", str(study)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert result.returncode == 0, result.stderr[-2000:]
+    from typer.testing import CliRunner
+
+    from roachevo.cli.app import app
+
+    # in this process, as tests/test_study.py runs roachevo: its imports (torch, matplotlib,
+    # MuJoCo) are paid once, for the study and the page (bench_here) both
+    result = CliRunner().invoke(app, ["study", str(study)])
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        raise result.exception
+    assert result.exit_code == 0, result.output[-2000:]
     out = tmp_path / "docs"
-    _bench("reproduction.py", str(study), "--out", str(out))
+    bench_here("reproduction.py", str(study), "--out", str(out))
     text = (out / "reproduction.md").read_text()
     assert "**Status: 25 of 25 runs finished** (complete)" in text
     for heading in ("flat-straight", "hilly-straight", "flat-curved", "hilly-curved"):
@@ -313,11 +356,11 @@ def test_reproduction_publishes_a_partial_report_study(tmp_path, monkeypatch) ->
     # the page rewritten from its own JSON by the same rules is the same page (no runs read)
     again = tmp_path / "again"
     again.mkdir()
-    _bench("reproduction.py", "--from-json", str(out / "reproduction.json"), "--out", str(again))
+    from_json = ["--from-json", str(out / "reproduction.json"), "--out", str(again)]
+    bench_here("reproduction.py", *from_json)
     assert (again / "reproduction.md").read_text() == text
     assert json.loads((again / "reproduction.json").read_text()) == numbers
     # a study made again must give the same final designs: the page counts those that differ
-    monkeypatch.syspath_prepend(str(ROOT / "bench"))
     from reproduction import same_as
 
     assert same_as(numbers, numbers).endswith(": 24 of the 24 runs in both")
@@ -456,10 +499,10 @@ def test_finer_path_names_a_seed_whose_initial_design_has_no_path(monkeypatch) -
 
 
 @pytest.mark.slow
-def test_physics_robustness_compares_each_variant_with_the_base_model(tmp_path) -> None:
+def test_physics_robustness_compares_each_variant_with_the_base_model(tmp_path, bench_here) -> None:
     data = tmp_path / "robustness.json"
     args = ["--random", "2", "--finals", "1", "--spec", "flat-straight", "--workers", "1"]
-    out = _bench(
+    out = bench_here(
         "physics_robustness.py", *args, "--variants", "split", "condim 4", "--json", str(data)
     )
     assert "panel: 9 designs (2 random)" in out
@@ -473,5 +516,5 @@ def test_physics_robustness_compares_each_variant_with_the_base_model(tmp_path) 
     rhos = [float(v) for v in re.findall(r"(-?\d\.\d\d) \[", rho["condim 4"])]
     assert len(rhos) == 4 and all(-1.0 <= r <= 1.0 for r in rhos)
     assert " of 3 | " in told["base"]  # flat-straight's first final of each method
-    again = _bench("physics_robustness.py", "--from", str(data))  # re-analysed, no simulation
+    again = bench_here("physics_robustness.py", "--from", str(data))  # no simulation
     assert [line for line in again.splitlines() if line.startswith("| ")] == lines
