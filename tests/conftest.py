@@ -107,6 +107,18 @@ def quick_reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return runs / "quickstart"
 
 
+@pytest.fixture(scope="session")
+def launcher(tmp_path_factory: pytest.TempPathFactory):
+    """One warm ``python tests/killpoint.py --serve`` per session: it imports roachevo, torch
+    and MuJoCo once (about 8 s of CPU a fresh ``roachevo`` process spends before doing
+    anything), then forks each ``roachevo`` process a test starts or kills, and each kill
+    chain (:meth:`tests.killpoint.Launcher.kill_chain`)."""
+    from .killpoint import Launcher
+
+    with Launcher(tmp_path_factory.mktemp("launcher")) as launcher:
+        yield launcher
+
+
 def run_rows(run_dir: Path) -> list[tuple]:
     """Every row of a run's database (checksums included), for row-for-row comparisons."""
     with RunDir.open(run_dir).database(readonly=True) as db:

@@ -8,7 +8,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import textwrap
 import threading
 import time
@@ -21,12 +20,13 @@ from roachevo.cli.app import app
 from roachevo.store import RunDir
 
 from .conftest import ROOT, run_rows
-from .crashtest import SMALL, kill_chain
-from .killpoint import POINTS
+from .crashtest import SMALL
+from .killpoint import POINTS, Launcher
 
 pytestmark = pytest.mark.slow
 runner = CliRunner()
 QUICK = str(ROOT / "examples" / "quickstart.yaml")
+SMALL3 = [a.replace("generations=6", "generations=3") for a in SMALL]  # 3 generations of 2 x 4
 
 
 @pytest.fixture
@@ -70,22 +70,25 @@ EVERY_POINT = [
 
 
 def test_killed_at_every_point_and_resumed_equals_the_uninterrupted_run(
-    reference: Path, tmp_path: Path
+    reference: Path, tmp_path: Path, launcher: Launcher
 ) -> None:
     """SIGKILL at each point of the write sequence (a half-written checkpoint and manifest, an
     open transaction, a resume killed right after its clean-up among them): after the last
     resume the database and the validation equal the uninterrupted run's."""
     assert sorted({point for point, _, _ in EVERY_POINT}) == sorted(POINTS)
-    run_dir, done = kill_chain([(p, n) for p, n, _ in EVERY_POINT], tmp_path)
+    chain = [(p, n) for p, n, _ in EVERY_POINT]
+    run_dir, done = launcher.kill_chain(chain, tmp_path, Path(QUICK), SMALL)
     assert done == [d for _, _, d in EVERY_POINT]
     _resumed(run_dir)
     assert run_rows(run_dir) == run_rows(reference)
     assert (run_dir / "validation.json").read_text() == (reference / "validation.json").read_text()
 
 
+# 3 generations of 2 iterations x 4 designs (the fewest the kill points below need), each on 2
+# episodes of 150 steps (a few designs of each run still fail: flipped, too slow, not moving)
 PARETO_SMALL = [
-    *("--set", "evolution.generations=3", "--set", "optimiser.population=6"),
-    *("--set", "optimiser.iterations=2", "--set", "episode.steps=200"),
+    *("--set", "evolution.generations=3", "--set", "optimiser.population=4"),
+    *("--set", "optimiser.iterations=2", "--set", "episode.steps=150"),
     *("--set", "evaluation.backend=serial", "--set", "evaluation.episodes=2"),
     *("--set", "validation.episodes=0"),
 ]
@@ -96,35 +99,40 @@ PARETO_SMALL = [
 OPTIMISER_POINTS = [("summary", 2), ("rows", 3), ("checkpoint-torn", 2)]
 
 
-def _killed_thrice_equals_uninterrupted(spec: Path, settings: list[str], tmp_path: Path) -> None:
-    run_dir, done = kill_chain(OPTIMISER_POINTS, tmp_path / "crash", spec, settings)
+def _killed_thrice_equals_uninterrupted(
+    launcher: Launcher, spec: Path, settings: list[str], tmp_path: Path
+) -> None:
+    run_dir, done = launcher.kill_chain(OPTIMISER_POINTS, tmp_path / "crash", spec, settings)
     assert done == [2, 1, 3]  # generation rows after each kill: where it landed
     assert run_rows(_resumed(run_dir)) == run_rows(_run(spec, tmp_path / "ref", settings))
 
 
 @pytest.mark.parametrize("optimiser", ["nsga2", "motpe", "reinforce"])
 def test_pareto_runs_killed_and_resumed_equal_the_uninterrupted_run(
-    optimiser: str, tmp_path: Path
+    optimiser: str, tmp_path: Path, launcher: Launcher
 ) -> None:
     """Fronts, Optuna's rebuilt histories and ParEGO weights survive SIGKILL + resume."""
     spec = ROOT / "examples" / "pareto-flat-straight.yaml"
     settings = [*PARETO_SMALL, "--set", f"optimiser.kind={optimiser}"]
-    _killed_thrice_equals_uninterrupted(spec, settings, tmp_path)
+    _killed_thrice_equals_uninterrupted(launcher, spec, settings, tmp_path)
 
 
 def test_the_codesign_example_killed_and_resumed_equals_the_uninterrupted_run(
-    tmp_path: Path,
+    tmp_path: Path, launcher: Launcher
 ) -> None:
     """Declared genes (tips, C-leg, gait) on rough ground: CMA-ES state, the gene layout and
     the rough maps drawn per episode survive SIGKILL + resume."""
     spec = ROOT / "examples" / "codesign-rough.yaml"
-    _killed_thrice_equals_uninterrupted(spec, PARETO_SMALL, tmp_path)
+    _killed_thrice_equals_uninterrupted(launcher, spec, PARETO_SMALL, tmp_path)
 
 
-def test_a_tpe_run_killed_and_resumed_equals_the_uninterrupted_run(tmp_path: Path) -> None:
+def test_a_tpe_run_killed_and_resumed_equals_the_uninterrupted_run(
+    tmp_path: Path, launcher: Launcher
+) -> None:
+    """Optuna's TPE history (10 random trials, then the model's) rebuilt from both checkpoints."""
     spec = ROOT / "examples" / "quickstart.yaml"
-    settings = [*SMALL, "--set", "optimiser.kind=tpe"]
-    _killed_thrice_equals_uninterrupted(spec, settings, tmp_path)
+    settings = [*SMALL3, "--set", "optimiser.kind=tpe"]
+    _killed_thrice_equals_uninterrupted(launcher, spec, settings, tmp_path)
 
 
 def test_a_worker_killed_mid_evaluation_is_retried_with_the_same_result() -> None:
@@ -148,13 +156,15 @@ def test_a_worker_killed_mid_evaluation_is_retried_with_the_same_result() -> Non
     assert got == expected
 
 
+# run in the process the launcher forks, before `roachevo run`: the disk fills up at the
+# count-th checkpoint written, or at the count-th batch of rows stored
 INJECT = textwrap.dedent(
     """
-    import errno, os, sys
+    import errno
     import roachevo.store.checkpoint as ck
     import roachevo.store.database as db
-    where, count = sys.argv[1], int(sys.argv[2])
-    calls = {"n": 0}
+    where, count = {where!r}, {count}
+    calls = {{"n": 0}}
 
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -175,23 +185,16 @@ INJECT = textwrap.dedent(
                 self._conn.execute("PRAGMA max_page_count = 1")  # the disk is full now
             return real_add(self, rows)
         db.Database.add_evaluations = add
-    from roachevo.cli.app import main
-    sys.argv = ["roachevo", *sys.argv[3:]]
-    main()
     """
 )
 
 
 @pytest.mark.parametrize(("where", "count"), [("checkpoint", 3), ("database", 6)])
 def test_disk_full_is_a_clear_error_and_resume_works_after(
-    reference: Path, tmp_path: Path, where: str, count: int
+    reference: Path, tmp_path: Path, launcher: Launcher, where: str, count: int
 ) -> None:
-    script = tmp_path / "inject.py"
-    script.write_text(INJECT)
     args = ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL]
-    proc = subprocess.run(
-        [sys.executable, str(script), where, str(count), *args], capture_output=True, text=True
-    )
+    proc = launcher.run(args, prelude=INJECT.format(where=where, count=count), timeout=300)
     assert proc.returncode in (1, 2), proc.stderr
     assert "disk full" in proc.stderr.lower() and "Traceback" not in proc.stderr
     run_dir = tmp_path / "quickstart"
@@ -274,42 +277,29 @@ def test_unstable_designs_fail_with_a_reason_and_the_run_goes_on(tmp_path: Path)
     )
 
 
-def test_two_runs_into_one_runs_directory_at_once(tmp_path: Path) -> None:
+def test_two_runs_into_one_runs_directory_at_once(tmp_path: Path, launcher: Launcher) -> None:
     procs = [
-        subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "roachevo",
-                "run",
-                QUICK,
-                "--runs-dir",
-                str(tmp_path),
-                "--name",
-                name,
-                *[a.replace("generations=6", "generations=3") for a in SMALL],
-                "--json",
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
+        launcher.start(
+            ["run", QUICK, "--runs-dir", str(tmp_path), "--name", name, *SMALL3, "--json"]
         )
         for name in ("left", "right")
     ]
-    # meanwhile show and compare-style readers poll the runs being written
+    # meanwhile show and compare-style readers poll the runs being written: at once until
+    # each run has been read once, then every 0.5 s (each show reads the spec and database:
+    # polling faster only competes)
     deadline = time.time() + 180
-    seen = 0
+    seen = {"left": 0, "right": 0}
     while any(p.poll() is None for p in procs) and time.time() < deadline:
         for name in ("left", "right"):
             if (tmp_path / name / "manifest.json").exists():
                 result = runner.invoke(app, ["show", str(tmp_path / name), "--json"])
                 assert result.exit_code == 0, result.output
-                seen += 1
-        time.sleep(0.5)  # each show reads the spec and database: polling faster only competes
-    outs = [p.communicate(timeout=180) for p in procs]
-    assert [p.returncode for p in procs] == [0, 0], [o[1][-500:] for o in outs]
-    assert seen > 0
-    left, right = (json.loads(o[0]) for o in outs)
+                seen[name] += 1
+        time.sleep(0.5 if all(seen.values()) else 0.02)
+    outs = [p.wait(timeout=180) for p in procs]
+    assert [o.returncode for o in outs] == [0, 0], [o.stderr[-500:] for o in outs]
+    assert sum(seen.values()) > 0
+    left, right = (json.loads(o.stdout) for o in outs)
     assert left["status"] == right["status"] == "finished"
     assert run_rows(tmp_path / "left") == run_rows(tmp_path / "right")  # same spec, same seed
 

@@ -193,6 +193,8 @@ def test_run_with_stderr_in_a_pipe_prints_whole_plain_lines(tmp_path: Path) -> N
             str(tmp_path),
             "--set",
             "evolution.generations=2",
+            "--set",
+            "episode.steps=200",  # a quarter of the example's 800 steps: the same lines
         ],
         capture_output=True,  # stderr is a pipe, as under CI, `| tee` or `2> file`
         text=True,

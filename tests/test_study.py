@@ -6,7 +6,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from roachevo.spec.loader import load_spec
 from roachevo.spec.study import STUDY_SCHEMA_FILE, load_study, parse_seeds, study_schema_text
 
 from .conftest import ROOT, STUDY_EXAMPLES, run_rows
+from .killpoint import Launcher
 
 TINY = """\
 version: 1
@@ -59,20 +59,10 @@ def _tiny(tmp: Path, name: str = "tiny.yaml", **changes: str) -> Path:
     return path
 
 
-def _cli(
-    *args: str, cwd: Path | None = None, fresh: bool = False
-) -> subprocess.CompletedProcess[str]:
-    """``roachevo ARGS``, its exit status, stdout and stderr: run in this process (a fresh
-    process would spend seconds importing torch first), or in a fresh one where the test needs
-    another process (``fresh``, or a ``cwd``). A bug's exception is raised, traceback and all."""
-    if fresh or cwd is not None:
-        return subprocess.run(
-            [sys.executable, "-m", "roachevo", *args],
-            capture_output=True,
-            text=True,
-            cwd=cwd,
-            timeout=600,
-        )
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """``roachevo ARGS``, its exit status, stdout and stderr, run in this process (a fresh
+    process would spend seconds importing torch first; where a test needs another process,
+    the ``launcher`` fixture forks one). A bug's exception is raised, traceback and all."""
     result = CliRunner().invoke(app, list(args))
     if result.exception is not None and not isinstance(result.exception, SystemExit):
         raise result.exception
@@ -365,7 +355,9 @@ def test_rerunning_a_finished_study_runs_nothing(finished: Path, tmp_path: Path)
     assert {n: run_rows(p) for n, p in _run_dirs(finished).items()} == before
 
 
-def test_a_second_process_on_a_running_study_stops_before_writing(tmp_path: Path) -> None:
+def test_a_second_process_on_a_running_study_stops_before_writing(
+    tmp_path: Path, launcher: Launcher
+) -> None:
     """Two `roachevo study` of one study at once would race on study.json and study.yaml:
     the second stops with one line naming the holder, and writes nothing."""
     import os
@@ -375,7 +367,7 @@ def test_a_second_process_on_a_running_study_stops_before_writing(tmp_path: Path
     root = tmp_path / "studies" / "tiny"
     root.mkdir(parents=True)
     with RunLock(root):  # what a running study holds
-        result = _cli("study", str(_tiny(tmp_path)), fresh=True)
+        result = launcher.run(["study", str(_tiny(tmp_path))], timeout=300)
     assert result.returncode == 2, result.stderr
     assert f"{root} is in use by process {os.getpid()} on " in result.stderr
     assert "Traceback" not in result.stderr
@@ -394,10 +386,12 @@ def test_a_changed_study_is_refused_before_anything_runs(finished: Path, tmp_pat
     assert "Traceback" not in result.stderr
 
 
-def _kill_after(cmd: list[str], ready, sig: int) -> subprocess.CompletedProcess[str]:
-    proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
+def _kill_after(
+    launcher: Launcher, args: list[str], ready, sig: int
+) -> subprocess.CompletedProcess[str]:
+    """``roachevo ARGS`` in a process (and process group) of its own, sent ``sig`` once
+    ``ready()``."""
+    proc = launcher.start(args, session=True)
     deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None and not ready():
         time.sleep(0.01)
@@ -405,9 +399,8 @@ def _kill_after(cmd: list[str], ready, sig: int) -> subprocess.CompletedProcess[
         if sig == signal.SIGKILL:
             os.killpg(proc.pid, sig)
         else:
-            proc.send_signal(sig)
-    out, err = proc.communicate(timeout=120)
-    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+            os.kill(proc.pid, sig)
+    return proc.wait(timeout=120)
 
 
 def _has_checkpoint(root: Path, run: str) -> bool:
@@ -418,12 +411,12 @@ def _has_checkpoint(root: Path, run: str) -> bool:
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
 def test_study_stopped_mid_run_and_rerun_equals_an_uninterrupted_one(
-    finished: Path, tmp_path: Path, sig: int
+    finished: Path, tmp_path: Path, launcher: Launcher, sig: int
 ) -> None:
     path = _tiny(tmp_path)
     root = tmp_path / "studies" / "tiny"
-    cmd = [sys.executable, "-m", "roachevo", "study", str(path)]
-    stopped = _kill_after(cmd, lambda: _has_checkpoint(root, RUNS[4]), sig)
+    args = ["study", str(path)]
+    stopped = _kill_after(launcher, args, lambda: _has_checkpoint(root, RUNS[4]), sig)
     if stopped.returncode == 0:
         pytest.skip("the study finished before the signal arrived")
     if sig == signal.SIGTERM:

@@ -20,7 +20,7 @@ from roachevo.stats import paired_difference, t_interval
 from roachevo.store import RunDir
 
 from .conftest import ROOT, run_rows
-from .crashtest import kill_chain
+from .killpoint import Launcher
 
 runner = CliRunner()
 QUICK = str(ROOT / "examples" / "quickstart.yaml")
@@ -179,12 +179,12 @@ def test_process_backend_matches_serial_under_variation(varied: Path, tmp_path: 
 
 @pytest.mark.slow
 def test_sigkill_then_resume_under_variation_equals_the_uninterrupted_run(
-    varied: Path, tmp_path: Path
+    varied: Path, tmp_path: Path, launcher: Launcher
 ) -> None:
     """Killed right after a batch's evaluation rows (before their episode rows), then, resumed
     from scratch, while writing its first checkpoint (tests/killpoint.py)."""
     points = [("rows", 3), ("checkpoint-torn", 1)]
-    run_dir, done = kill_chain(points, tmp_path, Path(QUICK), SETS)
+    run_dir, done = launcher.kill_chain(points, tmp_path, Path(QUICK), SETS)
     assert done == [0, 1]  # no checkpoint before either kill
     result = cli("resume", str(run_dir))
     assert result.exit_code == 0, result.stderr
