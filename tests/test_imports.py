@@ -189,14 +189,17 @@ def test_the_circle_check_finds_circles_of_every_kind() -> None:
     assert import_cycles(graph) == [["p.a", "p.b", "p.a"], ["p.c", "p.d", "p.c"]]
 
 
-def test_top_level_modules_import_nothing_of_roachevo() -> None:
-    """roachevo/seeding.py, stats.py and errors.py sit below every package (spec included),
-    so each package may import them: they import no other module of roachevo."""
+def test_top_level_modules_import_no_package_of_roachevo() -> None:
+    """roachevo/seeding.py, stats.py, paired.py, errors.py, ... sit below every package (spec
+    included), so each package may import them: they import no package of roachevo, only
+    each other (paired.py builds on stats.py; the circle test forbids circles)."""
+    top = {p.stem for p in (ROOT / "roachevo").glob("*.py")}
     for path in sorted((ROOT / "roachevo").glob("*.py")):
         if path.stem in ("__init__", "__main__"):
             continue
         ours = {n for n in _imports(path) if n.split(".")[0] == "roachevo"}
-        assert not ours, f"{path.name} imports {sorted(ours)}"
+        packages = {n for n in ours if n == "roachevo" or n.split(".")[1] not in top}
+        assert not packages, f"{path.name} imports {sorted(packages)}"
 
 
 def test_spec_imports_neither_torch_nor_mujoco() -> None:
