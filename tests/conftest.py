@@ -68,11 +68,30 @@ cluster): under ``pytest -n`` (pytest-xdist, ``--dist loadgroup`` in pyproject.t
 runs on one worker, so its fixtures are made once, not once per worker."""
 
 
+LONG_FIRST = (
+    "test_ray_backend",
+    "test_study",
+    "test_optim_contract",
+    "test_readme",
+    "test_process_lifecycle",
+    "test_faults",
+    "test_bench",
+)
+"""Modules of the longest tests (10-50 s each), collected first: the workers hand out tests in
+collection order, so the suite ends on short tests rather than on one worker's long one."""
+
+
+def _module_name(item: pytest.Item) -> str:
+    module = getattr(item, "module", None)
+    return module.__name__.rsplit(".", 1)[-1] if module is not None else ""
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
-        module = getattr(item, "module", None)
-        if module is not None and module.__name__.rsplit(".", 1)[-1] in SHARED_SETUP:
-            item.add_marker(pytest.mark.xdist_group(module.__name__))
+        if _module_name(item) in SHARED_SETUP:
+            item.add_marker(pytest.mark.xdist_group(_module_name(item)))
+    rank = {name: i for i, name in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(_module_name(item), len(LONG_FIRST)))  # stable
 
 
 @pytest.fixture

@@ -212,21 +212,6 @@ def test_run_on_a_cluster_equals_serial_row_for_row(
         assert backend.workers == 2  # ... but the cluster still runs: one actor per CPU
 
 
-def test_run_on_a_local_instance_equals_serial_row_for_row(
-    cluster: dict[str, str], serial_rows: list[tuple], tmp_path: Path
-) -> None:
-    # A fresh process, as a user runs it: a local instance switches its process to token
-    # authentication for good (Ray's default), which would break later connections here.
-    # address null starts a private instance, even with RAY_ADDRESS naming another cluster.
-    env = {**os.environ, "RAY_ADDRESS": cluster["gcs"]}
-    command = [sys.executable, "-m", "roachevo", "run", QUICK, "--runs-dir", str(tmp_path)]
-    command += [*TINY, "--set", "evaluation.backend=ray", "--workers", "2"]
-    done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    assert "Traceback" not in done.stderr
-    assert run_rows(tmp_path / "quickstart") == serial_rows
-
-
 # -- batches: Ray Client, a killed worker ------------------------------------------------------
 
 
@@ -296,7 +281,10 @@ def test_a_study_shares_one_ray_instance_across_scenarios(
     cluster: dict[str, str], tmp_path: Path
 ) -> None:
     """One private Ray instance serves a study's runs on two scenarios (flat, hills): each
-    run's rows equal a serial run of its stored spec."""
+    run's rows equal a serial run of its stored spec. The instance is private although
+    RAY_ADDRESS names the test cluster (``evaluation.address`` null); a user's ``roachevo
+    run`` with backend ray takes the same RayBackend start, which test_process_lifecycle.py
+    kills mid-batch."""
     study = tmp_path / "study.yaml"
     study.write_text(
         f"""version: 1
@@ -322,8 +310,10 @@ grids:
         timeout=300,
     )
     assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
     for name in ("flat-hc-s0", "hilly-hc-s0"):
         run = tmp_path / "studies" / "ray" / "runs" / name.rsplit("-s", 1)[0] / name
+        assert "backend: ray" in (run / "spec.yaml").read_text()
         result = runner.invoke(
             app,
             [
