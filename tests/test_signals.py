@@ -28,6 +28,16 @@ SCRIPT = textwrap.dedent(
     '''.replace("SIGNUM", sys.argv[1])
     scope = {"__name__": sys.argv[2], "time": time, "os": os, "signal": signal}
     exec(NATIVE_CODE, scope)
+    if sys.argv[4:] == ["lose-one"]:  # the first re-sent signal after leaving native code is
+        real, lost = signal.pthread_kill, []  # lost, as one that lands before a blocking call
+
+        def lossy(thread, signum):
+            if where and not lost:
+                lost.append(signum)
+                return
+            real(thread, signum)
+
+        signal.pthread_kill = lossy
     start = time.monotonic()
     try:
         scope["busy"](float(sys.argv[3]), where)
@@ -46,8 +56,8 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _run(signame: str, module: str, seconds: float) -> list[str]:
-    cmd = [sys.executable, "-c", SCRIPT, f"SIG{signame}", module, str(seconds)]
+def _run(signame: str, module: str, seconds: float, *extra: str) -> list[str]:
+    cmd = [sys.executable, "-c", SCRIPT, f"SIG{signame}", module, str(seconds), *extra]
     proc = subprocess.run(
         cmd, capture_output=True, text=True, timeout=60, preexec_fn=_default_sigint
     )
@@ -65,6 +75,15 @@ def test_a_signal_inside_torch_code_is_raised_once_the_main_thread_leaves_it(
     assert name == ("KeyboardInterrupt" if signame == "INT" else "Terminated")
     assert int(code) == {"TERM": 143, "HUP": 129, "INT": 130}[signame]
     assert " ".join(where) == "['left native code']"
+    assert 0.3 <= float(waited) < 1.5
+
+
+def test_a_lost_re_sent_signal_does_not_lose_the_stop() -> None:
+    """A re-sent signal that lands between the GIL's release and a blocking call only sets
+    Python's flag, and the 5 s sleep after the native code would run to its end; the handler
+    keeps re-sending until it raises, so the next one interrupts the sleep."""
+    name, code, *where, waited = _run("TERM", "torch._fake_callback", 0.3, "lose-one")
+    assert (name, int(code), " ".join(where)) == ("Terminated", 143, "['left native code']")
     assert 0.3 <= float(waited) < 1.5
 
 

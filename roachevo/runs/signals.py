@@ -17,10 +17,14 @@ signal handler in whatever Python code the main thread executes next, and that m
 that C++ (pybind11) made into Python: the exception then cannot pass back through the C++ frame,
 and the process aborts (``terminate called after throwing an instance of
 'pybind11::error_already_set'``, exit -6, seen once in CI). So while any frame of those packages
-is on the main thread's stack, the handler only re-sends the signal to the main thread
-:data:`RETRY_S` later, until the stack is clear, for at most :data:`PATIENCE_S`; then it raises
-anyway. Ctrl-C takes the same path when Python's own handler is installed (not when the shell
-started the process with SIGINT ignored, as for a background job).
+is on the main thread's stack, the handler only has the signal re-sent to the main thread every
+:data:`RETRY_S`, until the stack is clear, for at most :data:`PATIENCE_S`; then it raises
+anyway. One thread re-sends until the handler raises, not one signal per deferral: a signal
+that lands while the main thread is between releasing the GIL and entering a blocking call
+(``time.sleep``, a pipe read) only sets Python's flag, and the call would block with the
+stop pending (a 5 s sleep, seen in CI under load); the next re-sent signal interrupts it.
+Ctrl-C takes the same path when Python's own handler is installed (not when the shell started
+the process with SIGINT ignored, as for a background job).
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ class Terminated(KeyboardInterrupt):
 
 
 _state: dict[str, float | bool | None] = {"stopping": False, "since": None}
+_resender: dict[str, threading.Thread | float | None] = {"thread": None, "since": None}
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
@@ -55,7 +60,7 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     since = _state["since"] if isinstance(_state["since"], float) else now
     if _inside_native(frame) and now - since < PATIENCE_S:
         _state["since"] = since
-        _resend_later(signum)
+        _resend_until_handled(signum)
         return
     _state["stopping"] = True
     if signum == signal.SIGINT:
@@ -72,16 +77,28 @@ def _inside_native(frame: FrameType | None) -> bool:
     return False
 
 
-def _resend_later(signum: int) -> None:
-    """Deliver ``signum`` to the main thread again in :data:`RETRY_S` (a real signal, so a
-    blocking wait there wakes up for it)."""
+def _resend_until_handled(signum: int) -> None:
+    """Deliver ``signum`` to the main thread every :data:`RETRY_S` until the handler raises
+    (a real signal, so a blocking wait there wakes up for it), from one daemon thread."""
+    thread, since = _resender["thread"], _state["since"]
+    if isinstance(thread, threading.Thread) and thread.is_alive() and _resender["since"] == since:
+        return
     main = threading.main_thread().ident
-    if hasattr(signal, "pthread_kill") and main is not None:
-        timer = threading.Timer(RETRY_S, signal.pthread_kill, (main, signum))
-    else:  # pragma: no cover - Windows
-        timer = threading.Timer(RETRY_S, _thread.interrupt_main, (signum,))
-    timer.daemon = True
-    timer.start()
+
+    def resend() -> None:
+        # ends once the handler raised, or when install() began another episode of signals
+        while not _state["stopping"] and _state["since"] == since:
+            time.sleep(RETRY_S)
+            if _state["stopping"] or _state["since"] != since:
+                return
+            if hasattr(signal, "pthread_kill") and main is not None:
+                signal.pthread_kill(main, signum)
+            else:  # pragma: no cover - Windows
+                _thread.interrupt_main(signal.Signals(signum))
+
+    thread = threading.Thread(target=resend, name="roachevo-signal-resend", daemon=True)
+    _resender.update(thread=thread, since=since)
+    thread.start()
 
 
 def install() -> None:
