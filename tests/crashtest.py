@@ -6,14 +6,13 @@ uninterrupted run's row for row. The kill moments come from ``--seed``. Usable o
 
     python tests/crashtest.py --kills 20
 
-The test suite (tests/test_faults.py) kills at named points instead (:func:`kill_chain`,
-``tests/killpoint.py``): the same places every time, each one once, without random sleeps.
+The test suite (tests/test_faults.py) kills at named points instead (``tests/killpoint.py``,
+its ``Launcher.kill_chain``): the same places every time, each one once, without random sleeps.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import random
 import signal
 import subprocess
@@ -89,42 +88,6 @@ def crash_test(
     if _rows(run_dir) != _rows(base / "ref" / name):
         raise AssertionError(f"database differs from the uninterrupted run ({base})")
     return landed, resumes
-
-
-KILLPOINT = Path(__file__).with_name("killpoint.py")
-
-
-def kill_chain(
-    points: list[tuple[str, int]],
-    runs_dir: Path,
-    spec: Path = SPEC,
-    settings: list[str] | None = None,
-) -> tuple[Path, list[int | None]]:
-    """Start a run in ``runs_dir`` that is SIGKILLed at ``points[0]`` (a point of
-    ``tests/killpoint.py`` and the passage through it, counted in that process), resume it
-    killed at ``points[1]``, and so on; returns the run directory, left as the last kill left
-    it, and the generations ``roachevo show`` counted after each kill (``None`` while there
-    was no run directory: ``run`` is then started again). Every kill must land, and after
-    each one ``show`` must call the run interrupted."""
-    small = SMALL if settings is None else settings
-    chain = [f"{point}:{count}" for point, count in points]
-    proc = subprocess.run(
-        [sys.executable, str(KILLPOINT), str(runs_dir), str(spec), *chain, "--", *small],
-        capture_output=True,
-        text=True,
-        timeout=1200,
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    steps = [json.loads(line) for line in proc.stdout.splitlines()]
-    assert [s["point"] for s in steps] == chain, proc.stderr[-3000:]
-    for step in steps:
-        assert step["exit"] == -signal.SIGKILL, (
-            f"{step['command']} never reached {step['point']} (exit {step['exit']}): "
-            f"{proc.stderr[-3000:]}"
-        )
-        assert step["status"] in (None, "interrupted"), step
-    assert steps[-1]["status"] == "interrupted", steps
-    return runs_dir / spec.stem, [step["generations_done"] for step in steps]
 
 
 def main() -> int:

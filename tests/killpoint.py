@@ -174,30 +174,42 @@ def arm(point: str, count: int) -> None:
     setattr(owner, name, _counted(point, getattr(owner, name), count))
 
 
+def _roachevo(args: list[str]) -> int:
+    """Run ``roachevo args`` in this process: its exit status as Python's would be (0; a
+    ``sys.exit`` code; 1 with the message printed for ``sys.exit("message")``; 1 with the
+    traceback for an uncaught exception)."""
+    try:
+        from roachevo.cli.app import main as roachevo
+
+        sys.argv = ["roachevo", *args]
+        roachevo()
+    except SystemExit as exc:
+        if exc.code is None or isinstance(exc.code, int):
+            return exc.code or 0
+        print(exc.code, file=sys.stderr)
+    except BaseException:
+        traceback.print_exc()
+    else:
+        return 0
+    return 1
+
+
 def _forked(args: list[str], point: str | None = None, count: int = 0) -> tuple[int, str]:
     """``roachevo args`` in a forked child (killed at ``point`` if given): exit status, stdout."""
     read, write = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: never returns
-        code: Any = 1
+        code = 1
         try:
             os.close(read)
             os.dup2(write, 1)
             if point is not None:
                 arm(point, count)
-            from roachevo.cli.app import main as roachevo
-
-            sys.argv = ["roachevo", *args]
-            roachevo()
-            code = 0
-        except SystemExit as exc:
-            code = exc.code
-        except BaseException:
-            traceback.print_exc()
+            code = _roachevo(args)
         finally:
             sys.stdout.flush()
             sys.stderr.flush()
-            os._exit(code if isinstance(code, int) else (0 if code is None else 1))
+            os._exit(code)
     os.close(write)
     with os.fdopen(read) as pipe:
         out = pipe.read()
@@ -282,7 +294,7 @@ def _start(
         _STARTED[pid] = session
         return pid
     _STARTED.clear()  # the server's other children are not this one's to end
-    code: Any = 1
+    code = 1
     try:  # the child: never returns
         if session:
             os.setsid()
@@ -294,21 +306,8 @@ def _start(
             os.close(opened)
         if prelude:
             exec(compile(prelude, "<prelude>", "exec"), {"__name__": "__prelude__"})
-        from roachevo.cli.app import main as roachevo
-
-        sys.argv = ["roachevo", *args]
-        roachevo()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    except BaseException:
-        traceback.print_exc()
+        code = _roachevo(args)
     finally:
-        if code is None:
-            code = 0
-        elif not isinstance(code, int):  # sys.exit("message"): printed, status 1
-            print(code, file=sys.stderr)
-            code = 1
         with contextlib.suppress(Exception):
             threading._shutdown()  # type: ignore[attr-defined]
         with contextlib.suppress(Exception):
@@ -491,8 +490,12 @@ class Launcher:
     def kill_chain(
         self, points: list[tuple[str, int]], runs_dir: Path, spec: Path, settings: list[str]
     ) -> tuple[Path, list[int | None]]:
-        """``tests/crashtest.py``'s :func:`kill_chain` run by this server, with the same checks:
-        every kill landed, and ``show`` calls the run interrupted after each."""
+        """Start a run in ``runs_dir`` SIGKILLed at ``points[0]`` (a point of :data:`POINTS`
+        and the passage through it, counted in that process), resume it killed at
+        ``points[1]``, and so on, in this server's forked processes; returns the run directory,
+        as the last kill left it, and the generations ``show`` counted after each kill (None
+        while there was no run directory). Every kill must land, and ``show`` must call the
+        run interrupted after each."""
         chain = [f"{point}:{count}" for point, count in points]
         since = self._log.stat().st_size if self._log.exists() else 0
         request = {"op": "chain", "runs_dir": str(runs_dir), "spec": str(spec), "points": chain}

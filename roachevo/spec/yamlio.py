@@ -49,8 +49,8 @@ class _Loader(yaml.SafeLoader):
 
 
 class _FastLoader(getattr(yaml, "CSafeLoader", _Loader)):  # type: ignore[misc]
-    """The same rules on libyaml's parser where PyYAML was built with it: about 8x faster,
-    the same nodes and marks, terser messages."""
+    """The same rules on libyaml's parser where PyYAML was built with it: the same nodes and
+    marks, terser messages, 7x faster (flat-straight.yaml: 5.2 -> 0.7 ms)."""
 
 
 for _cls in {_Loader, _FastLoader}:
