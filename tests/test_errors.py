@@ -119,7 +119,7 @@ def test_verify_tells_a_project_error_in_its_lines_and_exits_with_its_code(
 ) -> None:
     """``verify`` once printed a BackendError's traceback; now every project error it meets is
     its lines on stderr and its exit code."""
-    import roachevo.runs.runner as runner_module
+    import roachevo.runs.held_out as runner_module
 
     def fails(*args: Any) -> None:
         raise error

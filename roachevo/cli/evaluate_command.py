@@ -44,9 +44,10 @@ def evaluate(
         str | None,
         typer.Option(
             "--pick",
-            metavar="best|front:K",
-            help="With --design RUN_DIR: the run's best design (default) or a pareto run's "
-            "K-th front member (the K column of `roachevo show`).",
+            metavar="best|front:K|cell:KEY",
+            help="With --design RUN_DIR: the run's best design (default), a pareto run's "
+            "K-th front member (the K column of `roachevo show`), or the elite of an atlas "
+            "cell (cell:sphere,1: its labels as `roachevo show` lists them).",
         ),
     ] = None,
     episodes: Annotated[
@@ -228,11 +229,12 @@ def _with_reference(loaded: Any) -> Any:
 def _design(spec: Any, source: str, pick: str | None = None) -> Any:
     """A named design, a design file, or a run directory's best (or ``pick``ed) design."""
     if Path(source).is_dir():
+        from roachevo.report.atlas_records import is_cell_pick
         from roachevo.report.front_records import is_front_pick
         from roachevo.report.summary import design_from_run
 
-        if pick not in (None, "best") and not is_front_pick(pick):
-            raise fail([f"--pick must be best or front:K, got {pick!r}"])
+        if pick not in (None, "best") and not is_front_pick(pick) and not is_cell_pick(pick):
+            raise fail([f"--pick must be best, front:K or cell:KEY, got {pick!r}"])
         return design_from_run(source, pick or "best")
     if pick is not None:
         raise fail([f"--pick {pick} needs --design RUN_DIR (a run directory)"])

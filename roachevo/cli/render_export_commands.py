@@ -14,9 +14,11 @@ DesignOption = Annotated[
     str,
     typer.Option(
         "--design",
-        metavar="best|initial|standard|front:K",
+        "--pick",
+        metavar="best|initial|standard|front:K|cell:KEY",
         help="Which stored evaluation: the best search row, the initial or the standard "
-        "design, or a pareto run's K-th front member (the K column of `roachevo show`).",
+        "design, a pareto run's K-th front member (the K column of `roachevo show`), or the "
+        "elite of an atlas cell (cell:sphere,1).",
     ),
 ]
 
@@ -54,7 +56,11 @@ def render(
     """Replay a stored evaluation exactly and render it headless (PNG, GIF or MP4)."""
     from roachevo.report.render import RenderRequest, default_out, render_run
 
-    target = out if out is not None else default_out(run_dir, design.replace(":", ""), closeup)
+    target = (
+        out
+        if out is not None
+        else default_out(run_dir, design.replace(":", "").replace(",", "-"), closeup)
+    )
     request = RenderRequest(run_dir, target, design, closeup, width, height, fps, at)
     result = render_run(request)
     for warning in result.warnings:

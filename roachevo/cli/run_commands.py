@@ -211,3 +211,9 @@ def _print_summary(summary: dict[str, Any]) -> None:
     from roachevo.report.front_table import print_front
 
     print_front(err, summary)
+    atlas = summary.get("atlas")
+    if atlas is not None:
+        from roachevo.report.atlas_records import atlas_sentence, atlas_table
+
+        err.print(atlas_table(atlas))
+        err.print(atlas_sentence(atlas), markup=False)

@@ -36,7 +36,7 @@ def verify(
         return
     from roachevo.report.summary import validation_summary
     from roachevo.report.validation_table import validation_sentence, validation_table
-    from roachevo.runs.runner import verify_run
+    from roachevo.runs.held_out import verify_run
 
     try:
         result = verify_run(run_dir, episodes, top_k, workers)

@@ -36,6 +36,7 @@ import time
 from typing import Any
 
 from roachevo.backends.base import Backend
+from roachevo.design.atlas import axes_of, gene_axes
 from roachevo.design.constraints import check, penalty
 from roachevo.design.genome import DesignSpace, Genome, design_from_tip
 from roachevo.design.io import initial_design
@@ -48,7 +49,7 @@ from roachevo.evolve.events import (
 )
 from roachevo.evolve.front import FrontArchive, generation_weights, normalised
 from roachevo.optim import create
-from roachevo.optim.base import Optimiser, SearchSpace
+from roachevo.optim.base import CellAxis, Optimiser, SearchSpace
 from roachevo.optim.pareto import chebyshev as chebyshev_score
 from roachevo.seeding import EVALUATION, MUTATION, OPTIMISER, derive_seed, rng_for
 from roachevo.sim.evaluate import Evaluation
@@ -70,7 +71,9 @@ class Evolution:
         objective = spec.objective
         self.pareto = objective if isinstance(objective, ParetoObjective) else None
         k = len(self.pareto.metrics) if self.pareto else 1
-        search = SearchSpace(self.space.n_cont, self.space.cat_sizes, k)
+        axes = axes_of(spec.atlas, self.space) if spec.atlas else ()
+        cells = tuple(CellAxis(gene, bins) for gene, bins in gene_axes(axes))
+        search = SearchSpace(self.space.n_cont, self.space.cat_sizes, k, cells)
         self.optimiser: Optimiser = create(
             search, spec.optimiser, derive_seed(spec.seed, OPTIMISER)
         )

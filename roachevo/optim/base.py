@@ -40,12 +40,28 @@ from roachevo.design.genome import Genome
 
 
 @dataclass(frozen=True)
+class CellAxis:
+    """One axis of an atlas's cells, as an optimiser sees it (``roachevo.evolve.atlas``).
+
+    ``gene`` indexes the genome's flat form (:meth:`Genome.to_list`: continuous genes first,
+    then categorical ones). A categorical gene has one cell per choice (``bins`` = its number
+    of choices); a continuous gene has ``bins`` equal cells over its normalised range
+    ``[0, 1]`` (after reflection), so a log-scaled gene gets log-spaced cells in SI units.
+    """
+
+    gene: int
+    bins: int
+
+
+@dataclass(frozen=True)
 class SearchSpace:
-    """What an optimiser knows of the design space: gene counts only."""
+    """What an optimiser knows of the design space: gene counts, and the atlas's cell axes
+    (empty without an atlas; a quality-diversity optimiser needs them)."""
 
     n_cont: int
     cat_sizes: tuple[int, ...]
     n_objectives: int = 1
+    cells: tuple[CellAxis, ...] = ()
 
 
 class Optimiser(ABC):

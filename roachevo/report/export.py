@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from roachevo import __version__
 from roachevo.design.constraints import check
 from roachevo.design.record import Design
+from roachevo.report.atlas_records import is_cell_pick, pick_cell
 from roachevo.report.errors import ReportError
 from roachevo.report.front_records import is_front_pick, member_row, pick_member
 from roachevo.report.stl import write_leg_stl, write_tip_stl
@@ -68,7 +69,7 @@ class ChosenEvaluation:
     run_name: str
     spec_hash: str
     spec: Spec
-    which: str  # best | initial | standard | front:K
+    which: str  # best | initial | standard | front:K | cell:KEY
     row: EvaluationRow
     design: Design
     versions: dict[str, str] = field(default_factory=dict)
@@ -78,15 +79,18 @@ def choose_evaluation(run_dir: str | Path, which: str) -> ChosenEvaluation:
     """The stored row of ``which`` design in the run at ``run_dir``; StoreError/ReportError."""
     from roachevo.report.summary import run_best_row
 
-    if which not in DESIGN_CHOICES and not is_front_pick(which):
+    if which not in DESIGN_CHOICES and not is_front_pick(which) and not is_cell_pick(which):
         raise ReportError(
-            f"--design must be one of {', '.join(DESIGN_CHOICES)} or front:K, got {which!r}"
+            f"--design must be one of {', '.join(DESIGN_CHOICES)}, front:K or cell:KEY, "
+            f"got {which!r}"
         )
     run = RunDir.open(run_dir)
     spec = run.loaded_spec().spec
     with run.database(readonly=True) as db:
         if is_front_pick(which):
             row = member_row(db, pick_member(run, db, which))
+        elif is_cell_pick(which):
+            row = pick_cell(run, db, which)
         elif which == "best":
             row = run_best_row(run, db)
         else:

@@ -19,6 +19,7 @@ from typing import Any
 
 from roachevo.design.gene_table import display_genes, gene_defaults
 from roachevo.design.record import Design
+from roachevo.report.atlas_records import atlas_summary, is_cell_pick, pick_cell
 from roachevo.report.front_records import front_summary, is_front_pick, pick_member
 from roachevo.store import Database, EvaluationRow, RunDir, StoreError
 from roachevo.store.manifest import result_versions
@@ -93,6 +94,9 @@ def run_summary(run: RunDir) -> dict[str, Any]:
             "validation": validation_summary(validation),
         }
         summary.update(front_summary(run, db, validation) or {})
+        atlas = atlas_summary(run, db)
+        if atlas is not None:
+            summary["atlas"] = atlas
         return summary
 
 
@@ -149,11 +153,14 @@ def validation_summary(validation: dict[str, Any] | None) -> dict[str, Any] | No
 
 def design_from_run(path: str | Path, which: str = "best") -> Design:
     """A run's best design (lowest finite objective), its ``initial`` / ``standard`` one, or
-    the ``front:K`` member of a pareto run (ReportError for a bad K)."""
+    the ``front:K`` member of a pareto run, or the ``cell:KEY`` elite of its atlas
+    (ReportError for a bad K or KEY)."""
     run = RunDir.open(path)
     with run.database(readonly=True) as db:
         if is_front_pick(which):
             return Design.from_dict(pick_member(run, db, which)["design"])
+        if is_cell_pick(which):
+            return Design.from_dict(pick_cell(run, db, which).design)
         if which == "best":
             row = run_best_row(run, db)
         else:

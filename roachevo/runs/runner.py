@@ -19,21 +19,17 @@ from typing import Any
 from roachevo import __version__
 from roachevo.backends.base import Backend
 from roachevo.backends.registry import make_backend
-from roachevo.evolve.candidates import distinct_best, front_candidates
 from roachevo.evolve.events import (
     EvaluationsDone,
     Event,
-    EventBus,
     GenerationFinished,
-    ValidationStarted,
 )
 from roachevo.evolve.loop import Evolution
-from roachevo.evolve.validation import validate, validation_seeds
 from roachevo.runs import signals
+from roachevo.runs.held_out import run_atlas, run_validation
 from roachevo.runs.reference import resolve_reference, resolve_references
 from roachevo.sim.evaluate import Evaluation
 from roachevo.spec.loader import LoadedSpec
-from roachevo.spec.model import Spec
 from roachevo.spec.search import ParetoObjective
 from roachevo.store import (
     Database,
@@ -242,50 +238,6 @@ def run_or_resume(
     return _resume(run, None, backend, display)
 
 
-def run_validation(
-    run: RunDir,
-    db: Database,
-    spec: Spec,
-    backend: Backend,
-    episodes: int | None = None,
-    top_k: int | None = None,
-    bus: EventBus | None = None,
-) -> dict[str, Any]:
-    """Validate the run's ``top_k`` distinct best search designs and the standard leg on
-    held-out episodes (``roachevo.evolve.validation``); write and return ``validation.json``."""
-    from roachevo.store.manifest import result_versions
-
-    k = top_k or spec.validation.top_k
-    n = spec.validation.episodes if episodes is None else episodes
-    rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
-    fronts = db.fronts()
-    search_hv = None
-    if isinstance(spec.objective, ParetoObjective) and fronts:
-        candidates = front_candidates(fronts[-1].members, spec.objective.metrics[0], k)
-        search_hv = fronts[-1].hypervolume
-    else:
-        candidates = distinct_best(rows, k)
-    if bus is not None:
-        bus.emit(ValidationStarted(len(candidates) + 1, len(validation_seeds(spec, n))))
-    result = validate(spec, backend, candidates, n, search_hypervolume=search_hv)
-    result.update(result_versions(None))
-    result["search_evaluations"] = len(rows)
-    run.save_validation(result)
-    return result
-
-
-def verify_run(
-    run_dir: Path, episodes: int | None, top_k: int | None, workers: int | None
-) -> dict[str, Any]:
-    """(Re)do a finished run's held-out validation, old runs included, with this roachevo's
-    metrics; the run's own rows are only read."""
-    run = RunDir.open(run_dir)
-    spec = run.loaded_spec().spec
-    n = episodes if episodes is not None else (spec.validation.episodes or 32)
-    with run.lock(), make_backend(spec, workers) as backend, run.database(readonly=True) as db:
-        return run_validation(run, db, spec, backend, n, top_k)
-
-
 def resume_run(
     run_dir: Path, generations: int | None, workers: int | None, display: Any
 ) -> Outcome:
@@ -365,6 +317,8 @@ def _drive(
                 writer.flush()
                 if spec.validation.episodes > 0:
                     run_validation(run, db, spec, backend, bus=evolution.bus)
+                if spec.atlas is not None:
+                    run_atlas(run, db, spec, backend, bus=evolution.bus)
         except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (runs/signals.py)
             writer.flush()
             g = writer.saved_generation

@@ -87,6 +87,8 @@ def data_path(data: Any, loc: tuple[str | int, ...], names_key: bool) -> Where:
         if _has(node, part):
             node = node[part]
             out.append(part)
+        elif isinstance(node, (bool, int, float, str)) and not isinstance(part, int):
+            continue  # a union tag or constraint inside a scalar value: the value is the place
         elif (last and names_key) or not isinstance(node, (dict, list)):
             out.append(part)
             node = None

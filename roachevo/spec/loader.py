@@ -57,6 +57,7 @@ HASH_NEUTRAL: tuple[tuple[str | None, str, Any], ...] = (
     ("robot", "joint_placement", "extend"),
     ("constraints", "min_speed", 0.0),
     (None, "contact", {"timeconst": 0.004, "dampratio": 1.0, "condim": 3}),
+    (None, "atlas", None),
 )
 
 

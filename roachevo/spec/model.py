@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, model_validator
 
+from roachevo.spec.atlas import AtlasSpec, atlas_problems
 from roachevo.spec.base import Seed, SpecModel
 from roachevo.spec.conditions import TERRAIN_CONDITION_KINDS, Conditions, MetricsSpec
 from roachevo.spec.conditions import bounds as condition_bounds
@@ -90,6 +91,13 @@ class Spec(SpecModel):
     validation: ValidationSpec = Field(
         default_factory=ValidationSpec, description="Held-out validation at the end of a run."
     )
+    atlas: AtlasSpec | None = Field(
+        None,
+        description=(
+            "Keep the best design of every cell (tip shape x joints, ...) and validate each: "
+            "docs/atlas.md; null = no atlas (optimiser map_elites needs one)."
+        ),
+    )
     output: OutputSpec = Field(default_factory=OutputSpec, description="Storage.")
 
     @property
@@ -140,7 +148,22 @@ def cross_field_problems(spec: Spec) -> list[Problem]:
     problems += _condition_problems(spec)
     problems += _objective_problems(spec)
     problems += _drivetrain_problems(spec)
+    problems += _atlas_problems(spec)
     return problems
+
+
+def _atlas_problems(spec: Spec) -> list[Problem]:
+    """An atlas's axes must be genes (or metrics) of the run; map_elites needs an atlas."""
+    kind = spec.optimiser.kind
+    if spec.atlas is None:
+        if kind == "map_elites":
+            message = "map_elites fills an atlas: add an atlas section (e.g. {cells: [primitive]})"
+            return [(("optimiser", "kind"), message)]
+        return []
+    return [
+        (("atlas", where), message)
+        for where, message in atlas_problems(spec.atlas, spec.design_space, kind)
+    ]
 
 
 PER_SIDE_EXCLUDES = ("duty_factor", "stance_sweep")  # gait genes that need independent hips

@@ -4,6 +4,7 @@
     manifest.json        name, spec hash, status, versions, progress (see ``manifest.py``)
     run.sqlite           evaluations, their episodes and generation summaries (``database.py``)
     validation.json      held-out validation of the best designs (``validation.py``), once done
+    atlas.json           the design atlas and its elites' validation (``atlas_validation.py``)
     checkpoint.pt        the loop's latest state, self-verifying (see ``checkpoint.py``)
     checkpoint.prev.pt   the one before it, the fallback when the latest is damaged
     .lock                the writer's flock (see ``lock.py``)
@@ -47,6 +48,7 @@ from roachevo.store.manifest import (
 
 SPEC = "spec.yaml"
 VALIDATION = "validation.json"
+ATLAS = "atlas.json"
 MANIFEST = "manifest.json"
 DATABASE = "run.sqlite"
 CHECKPOINT = "checkpoint.pt"
@@ -238,14 +240,32 @@ class RunDir:
 
     def save_validation(self, result: dict[str, Any]) -> None:
         """Write ``validation.json`` atomically, with the SHA-256 of its content inside."""
-        body = {k: v for k, v in result.items() if k != "checksum"}
-        data = {**body, "checksum": _json_digest(body)}
-        text = json.dumps(data, indent=1, sort_keys=True, allow_nan=False) + "\n"
-        atomic_write(self.validation_path, text.encode("utf-8"), what="writing the validation")
+        self._save_json(self.validation_path, result, "writing the validation")
 
     def load_validation(self) -> dict[str, Any] | None:
         """The run's validation, or ``None`` when it has none; a damaged file is an error."""
-        path = self.validation_path
+        return self._load_json(self.validation_path)
+
+    @property
+    def atlas_path(self) -> Path:
+        return self.path / ATLAS
+
+    def save_atlas(self, atlas: dict[str, Any]) -> None:
+        """Write ``atlas.json`` atomically, with the SHA-256 of its content inside."""
+        self._save_json(self.atlas_path, atlas, "writing the atlas")
+
+    def load_atlas(self) -> dict[str, Any] | None:
+        """The run's atlas, or ``None`` when it has none; a damaged file is an error."""
+        return self._load_json(self.atlas_path)
+
+    @staticmethod
+    def _save_json(path: Path, result: dict[str, Any], what: str) -> None:
+        body = {k: v for k, v in result.items() if k != "checksum"}
+        data = {**body, "checksum": _json_digest(body)}
+        text = json.dumps(data, indent=1, sort_keys=True, allow_nan=False) + "\n"
+        atomic_write(path, text.encode("utf-8"), what=what)
+
+    def _load_json(self, path: Path) -> dict[str, Any] | None:
         if not path.is_file():
             return None
         try:
