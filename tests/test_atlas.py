@@ -222,3 +222,33 @@ def test_a_run_without_an_atlas_has_none(tmp_path: Path) -> None:
     result = cli("export", str(fixture), "--pick", "cell:cube,0", "--out", str(out))
     assert result.exit_code == 2
     assert "cell:cube,0 needs a run with an atlas section" in result.stderr
+
+
+def test_report_draws_the_atlas_and_compare_overlays_atlases(
+    atlas_run: Path, tmp_path: Path
+) -> None:
+    from PIL import Image
+
+    from roachevo.report.atlas_figures import atlas_grid
+
+    result = cli("report", str(atlas_run), "--out", str(tmp_path / "report"))
+    assert result.exit_code == 0, result.stderr
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "## Atlas" in text and "![atlas](atlas.png)" in text
+    with Image.open(tmp_path / "report" / "atlas.png") as image:
+        assert image.size[0] > 400
+    atlas = RunDir.open(atlas_run).load_atlas()
+    grid = atlas_grid(atlas)
+    assert np.isfinite(grid.values).sum() == len(atlas["cells"])  # one value per filled cell
+    assert grid.values.shape == (3, 4 * 2)
+    best = next(c for c in atlas["cells"] if c["key"] == atlas["best"])
+    assert grid.values[grid.best] == best["validation"]["objective"]
+    second = tmp_path / "second"
+    shutil.copytree(atlas_run, second)
+    out = tmp_path / "compare"
+    result = cli("compare", str(atlas_run), str(second), "--out", str(out))
+    assert result.exit_code == 0, result.stderr
+    data = json.loads((out / "comparison.json").read_text())
+    assert (out / "atlases.png").is_file() and data["files"]["atlases"].endswith("atlases.png")
+    [one, two] = data["atlases"]["runs"]
+    assert one["cells"] == two["cells"] and set(one["cells"]) == {c["key"] for c in atlas["cells"]}

@@ -18,6 +18,7 @@ FRONTS = "fronts.png"  # pareto runs only
 
 def write_outputs(comparison: Comparison, out: Path) -> dict[str, Any]:
     """Write the figures and ``comparison.json`` to ``out``; return the JSON written."""
+    from roachevo.report.atlas_compare import write_atlases
     from roachevo.report.curves import render_learning_curves
     from roachevo.report.front_figures import plot_overlay
 
@@ -31,6 +32,10 @@ def write_outputs(comparison: Comparison, out: Path) -> dict[str, Any]:
         render_learning_curves(comparison.curves, out / FIGURE)
         if overlay is not None:
             plot_overlay(overlay, out / FRONTS)
+        atlases = write_atlases(comparison.groups, out)
+        if atlases is not None:
+            data["atlases"] = atlases
+            data["files"]["atlases"] = atlases["figure"]
         text = json.dumps(data, indent=2, allow_nan=False) + "\n"
         (out / DATA).write_text(text, encoding="utf-8")
     except OSError as exc:

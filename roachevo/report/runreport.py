@@ -22,7 +22,8 @@ from typing import Any
 from roachevo.design.gene_table import REPORT_GENES, display_genes, gene_row, gene_value
 from roachevo.design.record import Design
 from roachevo.optim.pareto import dominated_by
-from roachevo.report import figures, front_figures
+from roachevo.report import atlas_figures, figures, front_figures
+from roachevo.report.atlas_records import atlas_sentence, atlas_summary, atlas_table
 from roachevo.report.errors import ReportError
 from roachevo.report.summary import run_best_row, run_summary
 from roachevo.report.tables import METRIC_ROWS, fmt
@@ -130,6 +131,7 @@ def _figures(
         rows = db.evaluations()
         fronts = db.fronts()
         best = run_best_row(run, db)
+        atlas = atlas_summary(run, db)
     if not generations:
         raise StoreError(f"{run.path}: no finished generation yet; nothing to report")
     made: dict[str, list[Path]] = {}
@@ -161,6 +163,8 @@ def _figures(
     if validation and validation.get("designs"):
         held_out = figures.validation_records(validation)
         draw("validation", figures.plot_validation, held_out, f"{spec.name}: validated objective")
+    if atlas is not None and atlas["cells"]:
+        draw("atlas", atlas_figures.plot_atlas, atlas_figures.atlas_grid(atlas), spec.name)
     if not fronts:
         return made, tradeoff, None
     drawn, front = _front_figures(fronts, rows, validation, out, formats, spec.name)
@@ -236,6 +240,24 @@ _CAPTIONS = {
 }
 
 
+def _atlas_section(atlas: dict[str, Any], made: dict[str, list[Path]]) -> list[str]:
+    """The atlas table (``roachevo show``'s), its sentence and ``atlas.png``."""
+    table = atlas_table(atlas)
+    lines = ["## Atlas", "", atlas_sentence(atlas), "", f"{table.title}:", ""]
+    lines += [markdown_from_table(table), ""]
+    if made.get("atlas"):
+        lines += [
+            f"![atlas]({made['atlas'][0].name})",
+            "",
+            "Each cell's elite: its validated objective (mean over the held-out episodes) and "
+            "its verdict against the standard leg after Holm's adjustment over the cells "
+            "(v better, ^ worse, = within noise, ? too few episodes to tell); * = the "
+            "atlas's best; blank = a cell the search never filled.",
+            "",
+        ]
+    return lines
+
+
 def _design_rows(genes: Sequence[str]) -> list[tuple[str, str, str]]:
     """Markdown rows of the genes: keys ``gene:<name>`` (see :func:`_markdown_table`)."""
     return [(f"gene:{n}", gene_row(n).label, gene_row(n).unit) for n in genes]
@@ -280,6 +302,8 @@ def _markdown(
         lines += _validation_section(validation, made)
     if front is not None:
         lines += _front_section(*front, validation, made)
+    if summary.get("atlas"):
+        lines += _atlas_section(summary["atlas"], made)
     lines += ["## Figures", ""]
     for name, caption in _CAPTIONS.items():
         if made.get(name):
