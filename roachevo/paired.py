@@ -27,7 +27,18 @@ replicate is the seed, never an episode pooled across seeds.
 - :func:`verdict` words one adjusted result: ``better`` / ``worse`` only when the adjusted p is
   below ``alpha``; otherwise ``too few seeds to tell`` when the test could not reach ``alpha``
   at all with ``n`` pairs, or could not detect a difference of ``resolution`` (1 % of the
-  reference value, by default) at 80 % power; otherwise ``within noise``.
+  reference value, by default) at 80 % power; otherwise ``within noise``. :func:`decide` is
+  the same rule on plain numbers (a result read back from JSON, or an unpaired one).
+
+- The unpaired fallback, for groups whose runs cannot be matched by seed (different seed
+  sets): :func:`min_rank_sum_p`, the smallest two-sided p of the exact Mann-Whitney test,
+  ``2 / C(n_a + n_b, n_a)`` (complete separation; 0.0079 at 5 against 5), and
+  :func:`detectable_two_sample`, the smallest difference of means Welch's t-test detects with
+  80 % power, ``(t_{0.975, v} + t_{0.80, v}) sqrt(s_a^2 / n_a + s_b^2 / n_b)`` on the
+  Welch-Satterthwaite degrees of freedom ``v``.
+
+- :func:`detectable_for` is the paired formula on a planned ``n`` and an assumed standard
+  deviation of the per-seed differences (``roachevo study --dry-run``).
 """
 
 from __future__ import annotations
@@ -143,10 +154,44 @@ def detectable_difference(
     s = float(d.std(ddof=1))
     if s == 0.0:
         return None
+    return detectable_for(s, int(d.size), alpha, power)
+
+
+def detectable_for(sd: float, n: int, alpha: float = ALPHA, power: float = POWER) -> float:
+    """``(t_{1-alpha/2, n-1} + t_{power, n-1}) sd / sqrt(n)``: the smallest mean difference a
+    paired t-test on ``n >= 2`` pairs whose differences have standard deviation ``sd`` detects
+    with ``power`` (units of ``sd``)."""
+    if n < 2:
+        raise ValueError(f"a t-test needs at least 2 pairs, not {n}")
+    return _t_sum(n - 1, alpha, power) * sd / math.sqrt(n)
+
+
+def _t_sum(df: float, alpha: float, power: float) -> float:
     from scipy.special import stdtrit
 
-    df = d.size - 1
-    return (float(stdtrit(df, 1 - alpha / 2)) + float(stdtrit(df, power))) * s / math.sqrt(d.size)
+    return float(stdtrit(df, 1 - alpha / 2)) + float(stdtrit(df, power))
+
+
+def min_rank_sum_p(n_a: int, n_b: int) -> float:
+    """The smallest two-sided p of the exact Mann-Whitney test of ``n_a`` against ``n_b``
+    values: every value of one side below every value of the other, ``2 / C(n_a + n_b, n_a)``."""
+    return min(1.0, 2.0 / math.comb(n_a + n_b, n_a))
+
+
+def detectable_two_sample(
+    a: Sequence[float], b: Sequence[float], alpha: float = ALPHA, power: float = POWER
+) -> float | None:
+    """Smallest difference of means Welch's two-sample t-test detects with ``power`` (the
+    unpaired fallback; finite values only); None below 2 values a side or with no spread."""
+    x = np.array([v for v in a if math.isfinite(v)], dtype=float)
+    y = np.array([v for v in b if math.isfinite(v)], dtype=float)
+    if min(x.size, y.size) < 2:
+        return None
+    va, vb = float(x.var(ddof=1)) / x.size, float(y.var(ddof=1)) / y.size
+    if va + vb == 0.0:
+        return None
+    df = (va + vb) ** 2 / (va**2 / (x.size - 1) + vb**2 / (y.size - 1))
+    return _t_sum(df, alpha, power) * math.sqrt(va + vb)
 
 
 def holm(p: Sequence[float | None]) -> list[float | None]:
@@ -190,14 +235,41 @@ def verdict(
 ) -> str:
     """``better`` / ``worse`` (a against b) after adjustment, else ``too few seeds to tell``
     or ``within noise`` (see the module docstring); ``not tested`` below 2 pairs."""
-    if result.n < 2 or result.mean is None:
+    return decide(
+        result.mean,
+        adjusted_p,
+        n=result.n,
+        min_p=result.min_p,
+        detectable=result.detectable,
+        reference=reference,
+        alpha=alpha,
+        resolution=resolution,
+        lower_is_better=lower_is_better,
+    )
+
+
+def decide(
+    difference: float | None,
+    adjusted_p: float | None,
+    *,
+    n: int,
+    min_p: float | None,
+    detectable: float | None,
+    reference: float | None = None,
+    alpha: float = ALPHA,
+    resolution: float = RESOLUTION,
+    lower_is_better: bool = True,
+) -> str:
+    """:func:`verdict`'s rule on plain numbers: ``difference`` is a minus b, ``n`` the
+    replicates (the smaller side of an unpaired comparison), ``min_p`` the smallest p its test
+    can give, ``detectable`` its smallest difference detectable at 80 % power."""
+    if n < 2 or difference is None:
         return "not tested"
-    if adjusted_p is not None and adjusted_p < alpha and result.mean != 0.0:
-        a_lower = result.mean < 0.0
+    if adjusted_p is not None and adjusted_p < alpha and difference != 0.0:
+        a_lower = difference < 0.0
         return "better" if a_lower == lower_is_better else "worse"
-    if result.min_p is not None and result.min_p >= alpha:
+    if min_p is not None and min_p >= alpha:
         return "too few seeds to tell"
-    detectable = result.detectable
     if reference is not None and detectable is not None:
         return (
             "too few seeds to tell" if detectable > resolution * abs(reference) else "within noise"

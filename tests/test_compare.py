@@ -250,53 +250,137 @@ def test_bootstrap_coverage_is_near_95_percent() -> None:
     assert 0.85 <= hits / 200 <= 0.995
 
 
-def test_sentence_in_plain_words() -> None:
+def test_matching_seeds_are_paired_and_five_of_five_is_too_few_seeds_to_tell() -> None:
     a = pairwise.Sample("reinforce", tuple(REINFORCE), (0, 1, 2, 3, 4))
     b = pairwise.Sample("hill_climb", tuple(HILL), (0, 1, 2, 3, 4))
     pair = pairwise.compare_samples(a, b)
-    ci = pair["ci"]
+    d = np.array(REINFORCE) - np.array(HILL)  # -0.05 -0.02 -0.05 -0.09 -0.04
+    low, high = stats.t_interval(list(d)) or (0.0, 0.0)
+    assert pair["design"] == "paired by seed" and pair["mann_whitney"] is None
+    assert pair["pairing"] == "the same 5 seeds (0-4) in both"
+    assert pair["difference"] == pytest.approx(d.mean()) and pair["ci"]["low"] == pytest.approx(low)
+    assert pair["paired"]["n"] == 5 and pair["paired"]["negative"] == 5
+    # every seed lower, yet 5 seeds cannot give a signed-rank or sign-test p below 2 / 2^5
+    assert pair["p"] == pytest.approx(0.0625) and pair["paired"]["sign_p"] == pytest.approx(0.0625)
+    assert pair["p_adjusted"] == pair["p"] and pair["min_p"] == 0.0625
+    assert pair["verdict"] == "too few seeds to tell" and pair["within_noise"] is True
     assert pair["wins"] == {"wins": 5, "of": 5, "by_seed": True}
+    assert pair["test_used"] == (
+        "paired by seed: two-sided exact Wilcoxon signed-rank test of the per-seed differences"
+    )
     assert pair["sentence"] == (
-        "reinforce is better than hill_climb in 5 of 5 seeds on the objective; "
-        f"median difference -0.0500 (95 % CI {ci['low']:.4f} to {ci['high']:.4f}); "
-        "Mann-Whitney U = 0, p = 0.0079 (exact); Cliff's delta = -1.00 (large)"
+        "too few seeds to tell: reinforce vs hill_climb on the objective; paired by seed (5 "
+        f"seeds); mean difference -0.0500 (95 % t-interval {low:.4f} to {high:.4f}); reinforce "
+        "is lower in 5 of 5 seeds; signed-rank p = 0.0625 (Holm-adjusted over 1 comparison: "
+        "0.0625), sign test p = 0.0625; 5 seeds cannot give p below 0.0625; smallest "
+        f"difference detectable at 80 % power {pair['detectable']:.2g} (26 % of hill_climb's "
+        "median)"
     )
-    reverse = pairwise.compare_samples(b, a)  # the worse one first: the better one is named first
-    assert reverse["sentence"].startswith(
-        "reinforce is better than hill_climb on the objective; hill_climb is lower in 0 of 5 "
-        f"seeds; median difference 0.0500 (95 % CI {-ci['high']:.4f} to {-ci['low']:.4f})"
+    reverse = pairwise.compare_samples(b, a)
+    assert reverse["verdict"] == "too few seeds to tell" and reverse["difference"] == pytest.approx(
+        -d.mean()
     )
-    unpaired = pairwise.compare_samples(a, pairwise.Sample("b", tuple(HILL), (5, 6, 7, 8, 9)))
-    assert unpaired["wins"] == {"wins": 25, "of": 25, "by_seed": False}
     one = pairwise.compare_samples(
         pairwise.Sample("x", (0.2,), (0,)), pairwise.Sample("y", (0.1,), (1,))
     )
-    assert one["mann_whitney"] is None and one["ci"] is None
+    assert one["mann_whitney"] is None and one["ci"] is None and one["verdict"] == "not tested"
     assert one["sentence"] == (
         "x is worse than y on the objective (lower is better); difference 0.100; "
         "no test is possible with one seed (x and y each have a single run)"
     )
-    assert pair["within_noise"] is False and one["within_noise"] is None
+    assert one["within_noise"] is None and one["p_adjusted"] is None
 
 
-def test_a_difference_inside_its_ci_is_within_noise_whatever_the_effect_size() -> None:
-    # b is a shifted by 0.0007: Cliff's delta = (6 - 19) / 25 = -0.52, "large" by Romano's
-    # thresholds, yet the bootstrap CI of the median difference contains 0
+def test_unmatched_seeds_fall_back_to_the_unpaired_test_and_say_why() -> None:
+    a = pairwise.Sample("reinforce", tuple(REINFORCE), (0, 1, 2, 3, 4))
+    pair = pairwise.compare_samples(a, pairwise.Sample("b", tuple(HILL), (0, 1, 2, 5, 6)))
+    assert pair["design"] == "unpaired" and pair["paired"] is None
+    assert pair["pairing"] == (
+        "the seed sets differ: seed(s) 3, 4 of reinforce have no match; seed(s) 5, 6 of b have "
+        "no match"
+    )
+    assert pair["wins"] == {"wins": 25, "of": 25, "by_seed": False}
+    # complete separation of 5 against 5: the exact Mann-Whitney p is 2 / C(10, 5)
+    assert pair["mann_whitney"] == {"u": 0.0, "p": pytest.approx(2 / 252), "method": "exact"}
+    assert pair["p"] == pytest.approx(2 / 252) and pair["min_p"] == pytest.approx(2 / 252)
+    assert pair["verdict"] == "better" and pair["within_noise"] is False
+    assert pair["difference_of"] == "median(a) - median(b)"
+    assert pair["difference"] == pytest.approx(-0.05)
+    assert pair["sentence"].startswith(
+        "reinforce is better than b on the objective; unpaired: the seed sets differ: seed(s) "
+        "3, 4 of reinforce have no match"
+    )
+    assert (
+        "Mann-Whitney U = 0, p = 0.00794 (exact; Holm-adjusted over 1 comparison"
+        in (pair["sentence"])
+    )
+    for seeds, why in (
+        ((0, 1, 2, 3, None), "a run of b has no seed"),
+        ((0, 1, 2, 3, 3), "b has seed 3 more than once"),
+    ):
+        other = pairwise.compare_samples(a, pairwise.Sample("b", tuple(HILL), seeds))
+        assert (other["design"], other["pairing"]) == ("unpaired", why)
+
+
+def test_pairing_finds_a_consistent_small_gain_that_the_spread_between_seeds_hides() -> None:
+    # b = a + 0.002 in every seed (give or take 0.0002), with a spread of 0.1 between seeds:
+    # unpaired, the groups overlap; paired by seed, all 8 differences are negative
+    spread = np.linspace(0.30, 0.40, 8)
+    a = tuple(float(v) for v in spread)
+    wobble = np.array([0.1, -0.2, 0.2, 0.0, -0.1, 0.15, -0.05, 0.05]) * 1e-3
+    b = tuple(float(v) for v in spread + 0.002 + wobble)
+    seeds = tuple(range(8))
+    paired = pairwise.compare_samples(
+        pairwise.Sample("a", a, seeds), pairwise.Sample("b", b, seeds)
+    )
+    unpaired = pairwise.compare_samples(
+        pairwise.Sample("a", a, seeds), pairwise.Sample("b", b, tuple(range(8, 16)))
+    )
+    assert paired["design"] == "paired by seed" and paired["p"] == pytest.approx(2 / 256)
+    assert paired["verdict"] == "better" and paired["sentence"].startswith("a is better than b")
+    assert unpaired["design"] == "unpaired" and unpaired["p"] > 0.5
+    assert unpaired["verdict"] == "too few seeds to tell"  # could not see 1 % of 0.35
+    assert unpaired["detectable"] > 0.01 * 0.35 > paired["detectable"]
+
+
+def test_a_difference_that_could_have_been_seen_but_was_not_is_within_noise() -> None:
+    # b is a shifted by 0.0007 on other seeds: Cliff's delta = (6 - 19) / 25 = -0.52, "large"
+    # by Romano's thresholds, yet p = 0.22, and the test could have seen 0.53 % of b's median
     a = (0.2990, 0.2995, 0.3000, 0.3005, 0.3010)
     b = tuple(v + 0.0007 for v in a)
-    seeds = (0, 1, 2, 3, 4)
     pair = pairwise.compare_samples(
-        pairwise.Sample("a", a, seeds), pairwise.Sample("b", b, seeds), "validated objective"
+        pairwise.Sample("a", a, (0, 1, 2, 3, 4)),
+        pairwise.Sample("b", b, (5, 6, 7, 8, 9)),
+        "validated objective",
     )
     assert (pair["cliffs_delta"], pair["magnitude"]) == (pytest.approx(-0.52), "large")
     assert pair["ci"]["low"] < 0.0 < pair["ci"]["high"] and pair["within_noise"] is True
-    assert pair["objective"] == "validated objective"
-    assert pair["sentence"].startswith(
-        "within noise: a vs b on the validated objective, median difference -0.000"
-    )
-    assert "which contains 0); a is lower in 5 of 5 seeds;" in pair["sentence"]
-    assert pair["sentence"].endswith("Cliff's delta = -0.52 (large)")
+    assert pair["detectable"] < 0.01 * pair["median_b"]
+    assert pair["verdict"] == "within noise" and pair["objective"] == "validated objective"
+    assert pair["sentence"].startswith("within noise: a vs b on the validated objective; unpaired")
+    assert "median difference -0.000" in pair["sentence"]
+    assert "Cliff's delta = -0.52 (large)" in pair["sentence"]
     assert "better" not in pair["sentence"]
+
+
+def test_a_family_is_holm_adjusted_and_its_verdicts_follow_the_adjusted_p() -> None:
+    seeds = tuple(range(6))
+    base = np.array([0.30, 0.34, 0.31, 0.36, 0.33, 0.35])
+    a = pairwise.Sample("a", tuple(float(v) for v in base - 0.02), seeds)
+    b = pairwise.Sample("b", tuple(float(v) for v in base + [0, 0.001, -0.001, 0, 0.002, 0]), seeds)
+    c = pairwise.Sample("c", tuple(float(v) for v in base + 0.03), seeds)
+    pairs = [pairwise.compare_samples(x, y) for x, y in ((a, b), (a, c), (b, c))]
+    assert [p["verdict"] for p in pairs] == ["better"] * 3  # alone: 2 / 2^6 = 0.031 each
+    pairwise.adjust_family(pairs, "three methods")
+    raw = [p["p"] for p in pairs]
+    assert raw == pytest.approx([2 / 64] * 3)
+    assert [p["p_adjusted"] for p in pairs] == pytest.approx([3 * 2 / 64] * 3)
+    assert all(p["verdict"] == "too few seeds to tell" for p in pairs)  # 0.094 after Holm
+    assert pairs[0]["family"] == "Holm-adjusted over 3 comparisons (three methods)"
+    assert (
+        "signed-rank p = 0.0312 (Holm-adjusted over 3 comparisons (three methods): 0.0938)"
+        in (pairs[0]["sentence"])
+    )
 
 
 # --- hand-made runs -----------------------------------------------------------------------
@@ -317,10 +401,23 @@ def _check_two_groups(data: dict[str, Any], labels: tuple[str, str]) -> None:
     assert a["evaluations"]["median"] == 12 and a["wall_time"]["median"] == 3.0
     assert a["best_run"] == "reinforce-s3" and a["best"]["design"] == _design(3)
     [pair] = data["pairs"]
-    assert pair["difference"] == pytest.approx(-0.05)
-    assert pair["mann_whitney"] == {"u": 0.0, "p": pytest.approx(2 / 252), "method": "exact"}
+    # the runs of each seed pair up: per-seed differences -0.05 -0.02 -0.05 -0.09 -0.04
+    assert pair["design"] == "paired by seed" and pair["difference"] == pytest.approx(-0.05)
+    assert pair["mann_whitney"] is None and pair["p"] == pytest.approx(0.0625)
     assert (pair["cliffs_delta"], pair["magnitude"]) == (-1.0, "large")
-    assert pair["sentence"].startswith(f"{labels[0]} is better than {labels[1]} in 5 of 5 seeds")
+    assert pair["verdict"] == "too few seeds to tell"
+    assert pair["sentence"].startswith(
+        f"too few seeds to tell: {labels[0]} vs {labels[1]} on the search objective; paired by "
+        "seed (5 seeds)"
+    )
+    assert data["family"] == {
+        "method": "Holm",
+        "comparisons": 1,
+        "of": "every pair this compare prints",
+        "text": "Holm-adjusted over 1 comparison (every pair this compare prints)",
+        "paired": 1,
+        "unpaired": 0,
+    }
 
 
 def test_groups_given_as_directories(runs: Path) -> None:
@@ -500,6 +597,7 @@ def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path
     assert set(printed) == {
         "format",
         "statistics",
+        "family",
         "groups",
         "pairs",
         "scenario",
@@ -509,7 +607,7 @@ def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path
         "fronts",
         "files",
     }
-    assert printed["format"] == "roachevo-compare/4" and printed["mixed_versions"] is None
+    assert printed["format"] == "roachevo-compare/5" and printed["mixed_versions"] is None
     assert printed["fronts"] is None and set(printed["files"]) == {"figure", "json"}
     assert [g["objective"] for g in printed["groups"]] == ["search objective"] * 2
     assert printed["pairs"][0]["objective"] == "search objective"
@@ -521,9 +619,13 @@ def test_cli_writes_json_and_figure_and_prints_tables(runs: Path, tmp_path: Path
         "Table 5.3",
         "Tip primitive - sphere",
         "N m/rad",
-        "in 5 of 5 seeds on the search objective",
+        "lower in 5 of 5 seeds",
+        "Holm-adjusted over 1 comparison (every pair this compare prints)",
+        "p, Holm-adjusted",
+        "paired, 5 seeds",
+        "too few seeds to tell",
     ):
-        assert text in tables.stderr
+        assert text in tables.stderr, text
 
 
 def _one_line_error(args: list[str], expected: str) -> None:

@@ -208,8 +208,23 @@ def test_higher_is_better_pairs_count_and_word_the_other_way() -> None:
     b = pairwise.Sample("b", (0.20, 0.21, 0.22), (0, 1, 2))
     pair = pairwise.compare_samples(a, b, "search hypervolume", higher_is_better=True)
     assert pair["higher_is_better"] and pair["wins"] == {"wins": 3, "of": 3, "by_seed": True}
-    assert pair["sentence"].startswith("a is better than b in 3 of 3 seeds on the search hyper")
+    # the same three seeds: paired, and 3 seeds cannot give p below 2 / 2^3 = 0.25
+    assert pair["design"] == "paired by seed" and pair["verdict"] == "too few seeds to tell"
+    assert pair["sentence"].startswith("too few seeds to tell: a vs b on the search hypervolume")
+    assert "a is higher in 3 of 3 seeds" in pair["sentence"]
     assert pair["difference"] == pytest.approx(0.10)
+    unpaired = pairwise.compare_samples(
+        a, pairwise.Sample("b", b.values, (3, 4, 5)), "search hypervolume", higher_is_better=True
+    )  # complete separation, 3 against 3: Mann-Whitney p = 0.1, still not below 0.05
+    assert unpaired["design"] == "unpaired" and unpaired["p"] == pytest.approx(0.1)
+    better = pairwise.compare_samples(
+        pairwise.Sample("a", (0.30, 0.32, 0.31, 0.33), (0, 1, 2, 3)),
+        pairwise.Sample("b", (0.20, 0.21, 0.22, 0.23), (4, 5, 6, 7)),
+        "search hypervolume",
+        higher_is_better=True,
+    )  # 4 against 4: p = 2 / 70
+    assert better["verdict"] == "better"
+    assert better["sentence"].startswith("a is better than b on the search hypervolume")
     lower = pairwise.compare_samples(a, b, "objective")
     assert "higher_is_better" not in lower and lower["wins"]["wins"] == 0
     single = pairwise.compare_samples(
@@ -372,7 +387,7 @@ def test_compare_gives_each_groups_stored_hypervolumes(groups: Path, tmp_path: P
     result = runner.invoke(app, [*args, "--out", str(out), "--json"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
-    assert data["format"] == "roachevo-compare/4"
+    assert data["format"] == "roachevo-compare/5"
     fronts = data["fronts"]
     assert fronts["reference"] == [1.0, 10.0] and fronts["recomputed"] is False
     assert fronts["metrics"] == list(METRICS) and fronts["units"] == {
@@ -401,11 +416,17 @@ def test_compare_gives_each_groups_stored_hypervolumes(groups: Path, tmp_path: P
         ("b", "c", "search hypervolume"),
     }
     ab = pairs[("a", "b", "search hypervolume")]
-    assert ab["difference"] == pytest.approx(0.20) and ab["within_noise"] is False
+    assert ab["median_a"] - ab["median_b"] == pytest.approx(0.20)
+    assert ab["design"] == "paired by seed" and ab["within_noise"] is True
     assert ab["wins"] == {"wins": 3, "of": 3, "by_seed": True}
-    assert ab["sentence"].startswith("a is better than b in 3 of 3 seeds on the search hyper")
+    assert ab["sentence"].startswith("too few seeds to tell: a vs b on the search hyper")
     ac = pairs[("a", "c", "search hypervolume")]
-    assert ac["within_noise"] is True and ac["sentence"].startswith("within noise: a vs c")
+    assert ac["within_noise"] is True and ac["sentence"].startswith("too few seeds to tell: a vs c")
+    # the hypervolume pairs and the objective pairs are one Holm family
+    tested = [p for p in data["pairs"] + fronts["pairs"] if p["p"] is not None]
+    assert data["family"]["comparisons"] == len(tested) and all(
+        p["family"].startswith(f"Holm-adjusted over {len(tested)} comparisons") for p in tested
+    )
     assert "no test is possible" in pairs[("a", "b", "validated hypervolume")]["sentence"]
     assert data["files"]["fronts"] == str(out / "fronts.png")
     assert (out / "fronts.png").stat().st_size > 10_000
@@ -416,7 +437,8 @@ def test_compare_gives_each_groups_stored_hypervolumes(groups: Path, tmp_path: P
         "Search hypervolume",
         "Validated hypervolume",
         "0.25 [0.245, 0.285]",
-        "a is better than b in 3 of 3 seeds on the search hypervolume; median difference 0.200",
+        "too few seeds to tell: a vs b on the search hypervolume; paired by seed (3 seeds)",
+        "p, Holm-adjusted",
         "fronts.png",
     ):
         assert text in tables.stderr, text

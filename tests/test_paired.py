@@ -12,8 +12,12 @@ from scipy import stats
 
 from roachevo.paired import (
     benjamini_hochberg,
+    decide,
     detectable_difference,
+    detectable_for,
+    detectable_two_sample,
     holm,
+    min_rank_sum_p,
     min_signed_rank_p,
     paired_seeds,
     sign_test_p,
@@ -101,3 +105,52 @@ def test_verdicts_follow_the_adjusted_p_and_the_power() -> None:
     noisy = paired_seeds(list(rng.normal(1.0, 0.2, 12)), b)
     assert verdict(noisy, noisy.p, reference=1.0) == "too few seeds to tell"  # cannot see 1 %
     assert verdict(paired_seeds([1.0], [2.0]), None) == "not tested"
+
+
+def test_the_unpaired_fallback_limits_match_scipy_and_a_simulation() -> None:
+    # complete separation of 5 against 5 is the exact Mann-Whitney test's smallest p
+    a, b = [0.10, 0.12, 0.11, 0.09, 0.13], [0.15, 0.14, 0.16, 0.18, 0.17]
+    smallest = stats.mannwhitneyu(a, b, method="exact").pvalue
+    assert min_rank_sum_p(5, 5) == pytest.approx(smallest) == pytest.approx(2 / 252)
+    assert min_rank_sum_p(2, 2) == pytest.approx(1 / 3)
+    # Welch's t-test at the detectable difference rejects in about 80 % of samples drawn with
+    # the observed standard deviations
+    rng = np.random.default_rng(11)
+    x, y = rng.normal(0.0, 1.0, 12), rng.normal(0.0, 2.0, 9)
+    delta = detectable_two_sample(list(x), list(y))
+    assert delta is not None
+    sx, sy = float(x.std(ddof=1)), float(y.std(ddof=1))
+    hits = sum(
+        stats.ttest_ind(rng.normal(delta, sx, 12), rng.normal(0.0, sy, 9), equal_var=False).pvalue
+        < 0.05
+        for _ in range(3000)
+    )
+    assert 0.76 <= hits / 3000 <= 0.84
+    assert detectable_two_sample([1.0], [1.0, 2.0]) is None
+    assert detectable_two_sample([1.0, 1.0], [2.0, 2.0]) is None
+
+
+def test_detectable_for_is_the_paired_formula_on_a_planned_n() -> None:
+    d = np.array([0.01, -0.02, 0.015, 0.0, 0.03])
+    assert detectable_for(float(d.std(ddof=1)), 5) == pytest.approx(detectable_difference(d))
+    with pytest.raises(ValueError):
+        detectable_for(1.0, 1)
+
+
+def test_decide_is_verdict_on_plain_numbers() -> None:
+    result = paired_seeds([0.30, 0.31, 0.29, 0.33, 0.30], [0.32, 0.34, 0.30, 0.36, 0.31])
+    numbers = {"n": result.n, "min_p": result.min_p, "detectable": result.detectable}
+    for adjusted in (0.01, 0.0625, 0.5):
+        assert decide(result.mean, adjusted, **numbers, reference=0.3) == verdict(
+            result, adjusted, reference=0.3
+        )
+    # an unpaired 5 against 5 can reach 0.05: a small spread is 'within noise', a large one not
+    assert decide(0.001, 0.4, n=5, min_p=2 / 252, detectable=0.001, reference=0.3) == (
+        "within noise"
+    )
+    assert decide(0.001, 0.4, n=5, min_p=2 / 252, detectable=0.05, reference=0.3) == (
+        "too few seeds to tell"
+    )
+    assert decide(-0.02, 0.004, n=5, min_p=2 / 252, detectable=0.01, lower_is_better=False) == (
+        "worse"
+    )

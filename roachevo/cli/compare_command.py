@@ -197,17 +197,85 @@ def print_comparison(data: dict[str, Any]) -> None:
     several = [s for s in summaries if s["seeds"] > 1]
     if several:
         err.print(ranges_table(several))
+    front_pairs = data["fronts"]["pairs"] if data.get("fronts") else []
+    if data["pairs"] or front_pairs:
+        err.print(pairs_table(data["pairs"] + front_pairs, data.get("family")))
     for pair in data["pairs"]:
         err.print(pair["sentence"], markup=False)
     if data.get("fronts"):
         err.print(fronts_table(data["fronts"]))
-        for pair in data["fronts"]["pairs"]:
+        for pair in front_pairs:
             err.print(pair["sentence"], markup=False)
     for note in data["notes"]:
         err.print(f"note: {note}", markup=False)
     files = data["files"]
     written = [files["figure"], *([files["fronts"]] if "fronts" in files else [])]
     err.print(f"wrote {', '.join(written)} and {files['json']}", markup=False)
+
+
+def _p(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3g}"
+
+
+def _design_cell(pair: dict[str, Any]) -> str:
+    if pair.get("p") is None:
+        return "not tested"
+    if pair["design"] == "paired by seed":
+        return f"paired, {pair['n']} seeds"
+    return f"unpaired, {pair['n_a']} vs {pair['n_b']} seeds"
+
+
+def _difference_cell(pair: dict[str, Any]) -> str:
+    diff, ci = pair.get("difference"), pair.get("ci")
+    if diff is None:
+        return "-"
+    text = f"{diff:+.3g}"
+    return text + (f" [{ci['low']:+.3g}, {ci['high']:+.3g}]" if ci else "")
+
+
+def pairs_table(pairs: list[dict[str, Any]], family: dict[str, Any] | None) -> Table:
+    """Pairs as columns (a - b): what is compared, the design (paired by seed or unpaired),
+    the difference and its 95 % interval, the raw and the Holm-adjusted p side by side, the
+    sign test's p, the smallest adjusted p the seeds allow, the smallest difference detectable
+    at 80 % power, and the verdict (from the adjusted p)."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    which = family["text"] if family else "not adjusted"
+    title = f"Pairs (a - b; p {which}; verdicts from the adjusted p)"
+    table = Table(title=escape(title), header_style="bold")
+    table.add_column("")
+    for pair in pairs:
+        table.add_column(f"{pair['a']} - {pair['b']}", justify="right")
+
+    def row(name: str, cell: Any) -> None:
+        table.add_row(name, *(cell(p) for p in pairs))
+
+    def test(pair: dict[str, Any]) -> str:
+        if pair.get("p") is None:
+            return "-"
+        return "signed-rank" if pair["design"] == "paired by seed" else "Mann-Whitney U"
+
+    row(
+        "on",
+        lambda p: (
+            p.get("objective", "objective")
+            + (" (higher is better)" if p.get("higher_is_better") else "")
+        ),
+    )
+    row("design", _design_cell)
+    row("difference [95 % CI]", _difference_cell)
+    row("test", test)
+    row("p", lambda p: _p(p.get("p")))
+    row("p, Holm-adjusted", lambda p: _p(p.get("p_adjusted")))
+    row("sign test p", lambda p: _p((p.get("paired") or {}).get("sign_p")))
+    row("smallest adjusted p possible", lambda p: _p(p.get("min_p_adjusted")))
+    row(
+        "detectable at 80 % power",
+        lambda p: "-" if p.get("detectable") is None else f"{p['detectable']:.2g}",
+    )
+    row("verdict", lambda p: p.get("verdict", "-"))
+    return table
 
 
 def print_study_report(report: StudyReport, show: bool = True) -> None:

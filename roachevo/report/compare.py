@@ -11,9 +11,13 @@ A run's **final objective** is its *validated objective* when it has a ``validat
 :mod:`roachevo.evolve.validation`), else its *search objective* (the best so far after its
 last finished generation); ``objective_source`` says which, and every group and pair carries
 the label of what it compares (:func:`~roachevo.report.compare_records.source_label`). For every
-pair of groups (in argument order, ``a`` before ``b``) :func:`pair_comparison` reports
-``median(a) - median(b)`` of the final objectives, a bootstrap confidence interval, a
-Mann-Whitney U test and Cliff's delta (see ``docs/compare.md``).
+pair of groups (in argument order, ``a`` before ``b``) :func:`pair_comparison` compares the
+final objectives **paired by seed** when both groups have the same seeds (the mean per-seed
+difference, its t-interval, the exact signed-rank test, the sign test beside it), else
+**unpaired** (median difference, bootstrap interval, Mann-Whitney U), and says which and why
+(:mod:`roachevo.report.pairwise`). Every pair the comparison prints (final objectives and,
+for pareto runs, hypervolumes) is one family: its p-values are Holm-adjusted together, and
+each verdict comes from the adjusted p (see ``docs/compare.md``).
 
 ``comparison.json`` formats (``FORMAT``):
 
@@ -28,6 +32,13 @@ Mann-Whitney U test and Cliff's delta (see ``docs/compare.md``).
 - ``roachevo-compare/4``: a group's ``parameters`` (Table 5.3) are keyed by gene name
   (``front.tip_height``, ``gait.frequency``, see :mod:`roachevo.design.gene_table`) with a
   ``genes`` list in table order; ``primitives`` counts the front tips; ``genes`` on runs.
+- ``roachevo-compare/5``: pairs of the same seeds are paired: ``design``, ``pairing``,
+  ``paired`` (the per-seed test), ``difference_of``, ``test_used``, ``n``, ``p``,
+  ``p_adjusted``, ``family``, ``family_size``, ``min_p``, ``min_p_adjusted``, ``detectable``
+  and ``verdict`` on every pair (and
+  hypervolume pair); a paired pair's ``difference`` and ``ci`` are the mean per-seed
+  difference and its t-interval, its ``mann_whitney`` null; ``within_noise`` follows the
+  verdict; ``family`` at the top.
 """
 
 from __future__ import annotations
@@ -60,7 +71,7 @@ from roachevo.report.curves import CurveRecord, RunCurve, curve_records
 from roachevo.report.summary import validated_best
 from roachevo.store import GenerationRow, RunDir, is_run_dir
 
-FORMAT = "roachevo-compare/4"  # schema version of comparison.json; the history is above
+FORMAT = "roachevo-compare/5"  # schema version of comparison.json; the history is above
 _RUN_FILES = ("manifest.json", "spec.yaml", "run.sqlite")
 
 
@@ -84,11 +95,13 @@ class Comparison:
     curves: list[CurveRecord]
     mixed_versions: dict[str, Any] | None = None
     fronts: FrontComparison | None = None  # pareto runs' hypervolumes and overlay
+    family: dict[str, Any] | None = None  # the pairs' multiplicity family (family_of)
 
     def as_dict(self) -> dict[str, Any]:
         data = {
             "format": FORMAT,
             "statistics": pairwise.METHODS,
+            "family": self.family,
             "groups": self.summaries,
             "pairs": self.pairs,
             "scenario": self.scenario,
@@ -321,8 +334,10 @@ def group_summary(group: Group) -> dict[str, Any]:
 
 
 def pair_comparison(a: Group, b: Group) -> dict[str, Any]:
-    """Difference, bootstrap CI, Mann-Whitney U and Cliff's delta of a's vs b's finals, labelled
-    with what they are (validated objective, search objective, or the mix of both)."""
+    """a's vs b's finals, paired by seed where their seeds match, else unpaired
+    (:func:`roachevo.report.pairwise.compare_samples`), labelled with what they are (validated
+    objective, search objective, or the mix of both); a family of one until
+    :func:`family_of` adjusts it with the comparison's other pairs."""
     return pairwise.compare_samples(
         pairwise.Sample(a.label, tuple(a.finals()), tuple(r.seed for r in a.runs)),
         pairwise.Sample(b.label, tuple(b.finals()), tuple(r.seed for r in b.runs)),
@@ -338,13 +353,34 @@ def build_comparison(arguments: Sequence[str]) -> Comparison:
     groups = _unique_labels([load_group(a) for a in arguments])
     scenario = scenario_differences(groups)
     fronts = front_comparison(groups)
+    pairs = [pair_comparison(a, b) for a, b in combinations(groups, 2)]
     return Comparison(
         groups=groups,
         summaries=[group_summary(g) for g in groups],
-        pairs=[pair_comparison(a, b) for a, b in combinations(groups, 2)],
+        pairs=pairs,
         scenario=scenario,
         notes=comparison_notes(groups, scenario) + (fronts.notes if fronts else []),
         curves=curve_records({g.label: [r.curve for r in g.runs] for g in groups}),
         mixed_versions=mixed_versions(groups),
         fronts=fronts,
+        family=family_of(pairs, fronts),
     )
+
+
+FAMILY = "every pair this compare prints"
+
+
+def family_of(pairs: list[dict[str, Any]], fronts: FrontComparison | None) -> dict[str, Any]:
+    """Holm-adjust the final objectives' pairs and the hypervolumes' pairs as one family (in
+    place: ``p_adjusted``, ``verdict``, ``sentence`` of each); what the family is."""
+    members = pairs + (list(fronts.section["pairs"]) if fronts is not None else [])
+    pairwise.adjust_family(members, FAMILY)
+    tested = sum(p["p_adjusted"] is not None for p in members)
+    return {
+        "method": pairwise.HOLM,
+        "comparisons": tested,
+        "of": FAMILY,
+        "text": pairwise.family_text(tested, FAMILY),
+        "paired": sum(p["design"] == pairwise.PAIRED and p["p"] is not None for p in members),
+        "unpaired": sum(p["design"] == pairwise.UNPAIRED and p["p"] is not None for p in members),
+    }

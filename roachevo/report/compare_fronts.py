@@ -47,8 +47,9 @@ STATISTICS = {
     "reference": "the stored hypervolumes when every run has the same reference point, else "
     "every hypervolume recomputed from the stored front members under the componentwise "
     "maximum of the references (recomputed: true)",
-    "pairs": "as for the final objectives (median difference a - b, bootstrap CI, Mann-Whitney "
-    "U, Cliff's delta), with positive differences meaning a is better",
+    "pairs": "as for the final objectives (paired by seed where the pareto runs' seeds match, "
+    "else unpaired; Holm-adjusted in one family with them), with positive differences meaning "
+    "a is better",
 }
 
 
