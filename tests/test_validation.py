@@ -15,6 +15,8 @@ from typer.testing import CliRunner
 from roachevo.cli.app import app
 from roachevo.design.record import Design
 from roachevo.evolve.candidates import distinct_best
+from roachevo.evolve.validation import FORMAT_VERSION, adjust_top_k
+from roachevo.paired import holm
 from roachevo.seeding import EVALUATION, derive_seed
 from roachevo.stats import paired_difference, t_interval
 from roachevo.store import RunDir
@@ -75,6 +77,67 @@ def test_paired_difference_matches_the_t_distribution_by_hand() -> None:
     assert t_interval([1.0]) is None
 
 
+def _tests(*pairs: tuple[float, float]) -> list[dict]:
+    """vs_standard entries (difference, raw p) whose unadjusted interval excludes 0 when
+    p < 0.05, as ``paired_difference`` words them."""
+    return [
+        {"difference": d, "ci": [d - 0.01, d + 0.01], "p": p, "pairs": 16,
+         "verdict": ("better" if d < 0 else "worse") if p < 0.05 else "within noise"}
+        for d, p in pairs
+    ]  # fmt: skip
+
+
+def test_the_top_k_tests_are_one_holm_family_and_the_verdict_follows_the_adjusted_p() -> None:
+    tests = _tests((-0.02, 0.01), (-0.01, 0.03), (0.005, 0.5), (0.03, 0.004))
+    untested = {"difference": None, "ci": None, "p": None, "pairs": 0, "verdict": "not tested"}
+    adjust_top_k([*tests, None, untested])
+    raw = [t["p"] for t in tests]
+    assert [t["p_adjusted"] for t in tests] == pytest.approx(holm(raw))
+    assert [t["p_adjusted"] for t in tests] == pytest.approx([0.03, 0.06, 0.5, 0.016])
+    # raw p 0.03 (its own interval excludes 0) is not 'better' once adjusted over 4 designs
+    assert [t["verdict"] for t in tests] == ["better", "within noise", "within noise", "worse"]
+    assert tests[0]["family"] == "Holm over the 4 designs compared with the standard leg"
+    assert "p_adjusted" not in untested and untested["verdict"] == "not tested"
+
+
+def _validation(tests: list[dict], version: int) -> dict:
+    def entry(role: str, vs: dict | None) -> dict:
+        return {"role": role, "design": Design().to_dict(), "generation": 1,
+                "search_objective": 0.3, "objective": 0.3, "ci": [0.29, 0.31], "failures": 0,
+                "vs_standard": vs}  # fmt: skip
+
+    designs = [entry("search", t) for t in tests] + [entry("standard", None)]
+    return {"format_version": version, "episodes": 16, "varies": True, "designs": designs,
+            "best": 0, "evaluated_episodes": 16 * len(designs)}  # fmt: skip
+
+
+def _text(table: object) -> str:
+    from rich.console import Console
+
+    console = Console(width=200, record=True)
+    console.print(table)
+    return " ".join(console.export_text().split())  # the title wraps at the table's width
+
+
+def test_the_validation_table_shows_raw_and_adjusted_p_and_still_reads_format_1() -> None:
+    from roachevo.report.validation_table import validation_sentence, validation_table
+
+    assert FORMAT_VERSION == 2
+    tests = _tests((-0.02, 0.01), (-0.01, 0.03))
+    adjust_top_k(tests)
+    text = _text(validation_table(_validation(tests, 2)))
+    assert "p and verdicts Holm over the 2 designs compared with the standard leg" in text
+    assert "p, Holm" in text and "0.02" in text and "0.03" in text
+    assert "Holm over the 2 designs compared with the standard leg: 0.02" in (
+        validation_sentence(_validation(tests, 2))
+    )
+    old = _validation(_tests((-0.02, 0.01), (-0.01, 0.03)), 1)  # no p_adjusted, no family
+    text = _text(validation_table(old))
+    assert "not adjusted for the k designs (validation.json of format 1)" in text
+    assert "better" in text and "within noise" not in text  # its own, unadjusted verdicts
+    assert "paired t-test p = 0.01, 16 paired" in validation_sentence(old)
+
+
 def test_distinct_best_skips_duplicates_and_failures() -> None:
     a, b, c = ({**Design().to_dict(), "mass": m} for m in (0.001, 0.002, 0.003))
     rows = [(a, 0.5, 0), (b, math.inf, 0), (a, 0.4, 1), (c, 0.6, 1)]
@@ -127,6 +190,11 @@ def test_validation_is_held_out_paired_and_shown(varied: Path) -> None:
         assert set(d) >= {"design", "objective", "ci", "metrics", "vs_standard"}
     for d in designs[:-1]:
         assert set(d["vs_standard"]) >= {"difference", "ci", "p"}
+    stored_tests = [d["vs_standard"] for d in designs[:-1] if d["vs_standard"]["p"] is not None]
+    assert [t["p_adjusted"] for t in stored_tests] == pytest.approx(
+        holm([t["p"] for t in stored_tests])
+    )
+    assert all(t["family"].startswith("Holm over the ") for t in stored_tests)
     assert designs[0]["design"] != designs[1]["design"]
     assert summary["best"]["source"] == "validated"
     assert summary["search_best"]["source"] == "search"
@@ -152,6 +220,7 @@ def test_verify_redoes_the_validation_identically(varied: Path, tmp_path: Path) 
     more = cli("verify", str(copy), "--episodes", "6", "--top-k", "1")
     assert more.exit_code == 0, more.stderr
     assert "Held-out validation" in more.stderr
+    assert "Holm over the 1 design compared with the standard leg" in more.stderr
     assert any(word in more.stderr for word in ("within noise", "better", "worse"))
     data = json.loads((copy / "validation.json").read_text())
     assert data["episodes"] == 6 and len(data["designs"]) == 2

@@ -11,9 +11,15 @@ every search seed (``roachevo.seeding``), so every comparison is paired. For eac
 * ``metrics``: the mean of each metric over its successful episodes;
 * ``vs_standard``: the paired difference ``d_e = J_design,e - J_standard,e`` over the episodes
   where both succeeded: its mean, 95 % t-interval and the two-sided paired t-test's p-value
-  (Student 1908; ``scipy.stats.ttest_rel``; both computed in ``roachevo.stats``). ``verdict``
-  is ``better`` / ``worse`` when the interval excludes 0, else ``within noise``; with fewer
-  than 2 pairs it is ``not tested``.
+  (Student 1908; ``scipy.stats.ttest_rel``; both computed in ``roachevo.stats``). The
+  ``top_k`` designs' tests are one family (the same standard leg, the same episodes): each
+  test's ``p_adjusted`` is Holm's adjustment over the k designs (Holm 1979,
+  ``roachevo.paired.holm``), beside the raw ``p``, and ``family`` says so. ``verdict`` is
+  ``better`` / ``worse`` when the adjusted p is below 0.05, else ``within noise``; with fewer
+  than 2 pairs it is ``not tested`` (and left out of the family).
+
+``FORMAT_VERSION`` 2 added ``p_adjusted`` and ``family`` and moved the verdict onto the
+adjusted p; version 1 files (raw p only, verdict from the unadjusted interval) are still read.
 
 The run's validated best is the design with the fewest failed episodes, then the lowest mean.
 When no condition varies every episode is the same, so one episode is run and nothing is tested.
@@ -31,13 +37,14 @@ from roachevo.backends.base import Backend
 from roachevo.design.genome import design_from_tip
 from roachevo.evolve.candidates import Candidate
 from roachevo.evolve.front_validation import annotate_front
+from roachevo.paired import ALPHA, holm
 from roachevo.seeding import VALIDATION, derive_seed
 from roachevo.sim.evaluate import SCALARS, Evaluation
 from roachevo.spec.model import Spec
 from roachevo.spec.search import ParetoObjective
 from roachevo.stats import T_LEVEL, paired_difference, t_interval
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 LEVEL = T_LEVEL
 
 
@@ -46,6 +53,25 @@ def validation_seeds(spec: Spec, episodes: int, first: int = 0) -> list[int]:
     (one when no condition varies)."""
     n = episodes if spec.episodes_vary else min(episodes, 1)
     return [derive_seed(spec.seed, VALIDATION, e) for e in range(first, first + n)]
+
+
+def family_caption(k: int) -> str:
+    """The family of the top_k designs' tests against the standard leg, in words."""
+    return f"Holm over the {k} design{'' if k == 1 else 's'} compared with the standard leg"
+
+
+def adjust_top_k(tests: Sequence[dict[str, Any] | None]) -> None:
+    """Holm-adjust the designs' paired tests against the standard leg as one family (in
+    place): ``p_adjusted`` and ``family`` beside ``p``, and the verdict from the adjusted p."""
+    tested = [t for t in tests if t is not None and t.get("p") is not None]
+    caption = family_caption(len(tested))
+    for test, adjusted in zip(tested, holm([t["p"] for t in tested]), strict=True):
+        test["p_adjusted"] = adjusted
+        test["family"] = caption
+        below = adjusted is not None and adjusted < ALPHA and test["difference"] != 0.0
+        test["verdict"] = (
+            ("better" if test["difference"] < 0.0 else "worse") if below else "within noise"
+        )
 
 
 def _summary(candidate: Candidate, result: Evaluation) -> dict[str, Any]:
@@ -95,6 +121,7 @@ def validate(
     for entry, result in zip(designs[:-1], results[:-1], strict=True):
         mine = [e.objective for e in result.episodes]
         entry["vs_standard"] = paired_difference(mine, reference) if mine and reference else None
+    adjust_top_k([d["vs_standard"] for d in designs[:-1]])
     designs[-1]["vs_standard"] = None
     searched = [i for i, d in enumerate(designs[:-1]) if d["objective"] is not None]
     best = min(

@@ -28,25 +28,38 @@ def _ci(ci: list[float] | None) -> str:
     return "" if not ci else f" [{ci[0]:.4g}, {ci[1]:.4g}]"
 
 
+def family_of(validation: dict[str, Any]) -> str:
+    """The family the verdicts belong to: Holm over the k designs (format 2), or, for a file
+    of format 1, that its verdicts are unadjusted."""
+    tested = [d["vs_standard"] for d in validation["designs"] if d.get("vs_standard")]
+    family = next((t["family"] for t in tested if t.get("family")), None)
+    if family is not None:
+        return f"p and verdicts {family}"
+    if any(t.get("p") is not None for t in tested):
+        return "p and verdicts not adjusted for the k designs (validation.json of format 1)"
+    return "nothing tested"
+
+
 def validation_table(validation: dict[str, Any]) -> Table:
     """One row per validated design: search objective, validated mean [95 % CI], failures,
-    paired difference to the standard leg [95 % CI], p and the verdict in words."""
+    paired difference to the standard leg [95 % CI], the raw and the Holm-adjusted p (over
+    the k designs, the caption says) and the verdict, from the adjusted p."""
     n = validation["episodes"]
     title = (
         f"Held-out validation ({n} paired episode(s) per design; objective [-], lower is "
-        "better; * = validated best)"
+        f"better; * = validated best; {family_of(validation)})"
     )
     table = Table(title=title, header_style="bold")
     table.add_column("design")
     for name in ("search obj.", "validated obj. [95 % CI]", "failed"):
         table.add_column(name, justify="right")
-    for name in ("vs standard [95 % CI]", "p", "verdict"):
+    for name in ("vs standard [95 % CI]", "p", "p, Holm", "verdict"):
         table.add_column(name, justify="right")
     best = validation.get("best")
     for i, entry in enumerate(validation["designs"]):
         label = design_label(entry, i + 1) + (" *" if i == best else "")
         vs = entry.get("vs_standard") or {}
-        p = vs.get("p")
+        p, adjusted = vs.get("p"), vs.get("p_adjusted")
         difference = vs.get("difference")
         table.add_row(
             label,
@@ -55,6 +68,7 @@ def validation_table(validation: dict[str, Any]) -> Table:
             f"{entry.get('failures', 0)}/{n}",
             ("-" if difference is None else f"{difference:+.4g}") + _ci(vs.get("ci")),
             "-" if p is None else f"{p:.2g}",
+            "-" if adjusted is None else f"{adjusted:.2g}",
             vs.get("verdict", "-") if vs else "reference",
         )
     return table
@@ -77,11 +91,13 @@ def validation_sentence(validation: dict[str, Any]) -> str:
             f"not tested ({why})"
         )
     words = VERDICT_WORDS[verdict]
+    adjusted = vs.get("p_adjusted")
+    holm = "" if adjusted is None else f", {vs['family']}: {adjusted:.2g}"
     return (
         f"validated best is {words}: difference {vs['difference']:+.4g} "
-        f"(95 % CI{_ci(vs['ci'])}, paired t-test p = {vs['p']:.2g}, {vs['pairs']} paired "
-        f"held-out episodes); {validation['evaluated_episodes']} validation episodes are not "
-        "counted as search budget"
+        f"(95 % CI{_ci(vs['ci'])}, paired t-test p = {vs['p']:.2g}{holm}, {vs['pairs']} "
+        f"paired held-out episodes); {validation['evaluated_episodes']} validation episodes "
+        "are not counted as search budget"
     )
 
 
