@@ -252,3 +252,16 @@ def test_report_draws_the_atlas_and_compare_overlays_atlases(
     assert (out / "atlases.png").is_file() and data["files"]["atlases"].endswith("atlases.png")
     [one, two] = data["atlases"]["runs"]
     assert one["cells"] == two["cells"] and set(one["cells"]) == {c["key"] for c in atlas["cells"]}
+
+
+def test_a_study_plans_the_atlas_validation_episodes() -> None:
+    from roachevo.runs.study_plan import episode_count
+
+    plain = load_text("conditions: {terrain: {friction: {min: 0.6, max: 1.0}}}\n", "x.yaml").spec
+    atlas = load_text(
+        "conditions: {terrain: {friction: {min: 0.6, max: 1.0}}}\n"
+        "atlas: {cells: [primitive, joints], bins: {tip_mass: 2}}\n",
+        "x.yaml",
+    ).spec
+    held_out = plain.validation.episodes
+    assert episode_count(atlas) - episode_count(plain) == (3 * 4 * 2 + 1) * held_out

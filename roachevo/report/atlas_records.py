@@ -19,7 +19,6 @@ from rich.table import Table
 from roachevo.design.atlas import axes_of, elites, n_cells
 from roachevo.design.genome import DesignSpace
 from roachevo.report.errors import ReportError
-from roachevo.report.tables import fmt
 from roachevo.store import Database, EvaluationRow, RunDir
 
 CELL_PREFIX = "cell:"
@@ -83,8 +82,16 @@ def atlas_summary(run: RunDir, db: Database) -> dict[str, Any] | None:
     return out | {"cells": cells}
 
 
+SHORT = {"within noise": "noise", "not tested": "-"}
+
+
+def _short(words: str) -> str:
+    """A verdict in a table cell: ``too few`` for ``too few episodes to tell``."""
+    return "too few" if words.startswith("too few") else SHORT.get(words, words)
+
+
 def _ci(ci: list[float] | None) -> str:
-    return "" if not ci else f" [{ci[0]:.4g}, {ci[1]:.4g}]"
+    return "" if not ci else f" [{ci[0]:.3g}, {ci[1]:.3g}]"
 
 
 def _difference(test: dict[str, Any] | None) -> tuple[str, str, str]:
@@ -92,27 +99,25 @@ def _difference(test: dict[str, Any] | None) -> tuple[str, str, str]:
         return "-", "-", "-"
     mean = test.get("mean")
     p, adjusted = test.get("p"), test.get("p_adjusted")
-    head = ("-" if mean is None else f"{mean:+.4g}") + _ci(test.get("ci"))
-    ps = (
-        ("-" if p is None else f"{p:.2g}")
-        + " / "
-        + ("-" if adjusted is None else f"{adjusted:.2g}")
-    )
-    return head, ps, str(test.get("verdict", "-"))
+    head = ("-" if mean is None else f"{mean:+.3g}") + _ci(test.get("ci"))
+    raw = "-" if p is None else f"{p:.2g}"
+    ps = raw + "/" + ("-" if adjusted is None else f"{adjusted:.2g}")
+    return head, ps, _short(str(test.get("verdict", "-")))
 
 
 def atlas_table(atlas: dict[str, Any]) -> Table:
     """One row per filled cell: its labels, search evaluations, search objective and, when
     validated, the held-out objective [95 % CI], failed episodes, the paired difference to the
-    standard leg and to the atlas's best with raw / Holm-adjusted p and the verdict."""
+    standard leg with raw / Holm-adjusted p and the verdict, and the verdict against the
+    atlas's best (short words; ``show --json`` has them in full)."""
     axes = atlas["axes"]
     validated = atlas.get("validated")
     filled = f"{len(atlas['cells'])} of {atlas['cells_total']} cells filled"
     if validated:
         title = (
             f"Design atlas ({filled}; objective [-], lower is better; {atlas['episodes']} "
-            f"paired held-out episodes per cell; p raw / Holm over the {len(atlas['cells'])} "
-            "cells; * = validated best)"
+            f"paired held-out episodes per cell; p raw/Holm over the {len(atlas['cells'])} "
+            "cells; too few = too few episodes to tell; * = validated best)"
         )
     else:
         title = f"Design atlas ({filled}; search objective [-], not validated yet; * = best)"
@@ -121,32 +126,31 @@ def atlas_table(atlas: dict[str, Any]) -> Table:
         unit = f" [{axis['unit']}]" if axis["kind"] != "category" and axis["unit"] else ""
         table.add_column(axis["name"].removeprefix("front.") + unit)
     table.add_column("evals", justify="right")
-    table.add_column("search obj.", justify="right")
+    table.add_column("search", justify="right")
     if validated:
-        for name in ("validated obj. [95 % CI]", "failed", "vs standard [95 % CI]", "p"):
+        for name in ("held-out [95 % CI]", "failed", "- standard [95 % CI]", "p"):
             table.add_column(name, justify="right")
-        table.add_column("verdict")
-        table.add_column("vs best [95 % CI]", justify="right")
-        table.add_column("verdict")
+        table.add_column("vs standard")
+        table.add_column("vs best")
     for c in atlas["cells"]:
         labels = [_label(axis, i) for axis, i in zip(axes, c["cell"], strict=True)]
         labels[-1] += " *" if c["key"] == atlas.get("best") else ""
-        row = [*labels, str(c["evaluations"]), fmt(c["search_objective"])]
+        row = [*labels, str(c["evaluations"]), f"{c['search_objective']:.4g}"]
         v = c.get("validation")
         if validated and v is not None:
             head, ps, words = _difference(v.get("vs_standard"))
-            best_head, _, best_words = _difference(v.get("vs_best"))
+            best_words = _difference(v.get("vs_best"))[2] if v.get("vs_best") else "reference"
+            objective = v.get("objective")
             row += [
-                fmt(v.get("objective")) + _ci(v.get("ci")),
+                ("-" if objective is None else f"{objective:.4g}") + _ci(v.get("ci")),
                 f"{v.get('failures', 0)}/{atlas['episodes']}",
                 head,
                 ps,
                 words,
-                best_head if v.get("vs_best") else "reference",
-                best_words if v.get("vs_best") else "",
+                best_words,
             ]
         elif validated:
-            row += ["-"] * 7
+            row += ["-"] * 6
         table.add_row(*row)
     return table
 

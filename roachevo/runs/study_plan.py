@@ -43,12 +43,19 @@ def run_path(loaded: LoadedStudy, run: StudyRun) -> Path:
 
 def episode_count(spec: Spec, done: int = 0) -> int:
     """Episodes a run still needs after ``done`` generations: per generation its designs and
-    the standard leg, the initial design once, then held-out validation (if any)."""
+    the standard leg, the initial design once, then held-out validation (if any), and an
+    atlas's validation: at most one elite per cell of its grid, and the standard leg again."""
     per_generation = spec.optimiser.population * spec.optimiser.iterations + 1
     generations = spec.evolution.generations
     search = ((generations - done) * per_generation + (done == 0)) * spec.evaluation.episodes
     held_out = spec.validation.episodes if spec.episodes_vary else min(spec.validation.episodes, 1)
-    return max(search, 0) + (spec.validation.top_k + 1) * held_out
+    atlas = 0
+    if spec.atlas is not None and spec.atlas.validate_elites:
+        from roachevo.design.atlas import axes_of, n_cells
+        from roachevo.design.genome import DesignSpace
+
+        atlas = n_cells(axes_of(spec.atlas, DesignSpace.of(spec))) + 1
+    return max(search, 0) + (spec.validation.top_k + 1 + atlas) * held_out
 
 
 def plan(loaded: LoadedStudy) -> list[PlannedRun]:
