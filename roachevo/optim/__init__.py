@@ -2,10 +2,11 @@
 
 Kinds: ``reinforce`` (report 3.5), ``actor_critic`` (3.6), ``hill_climb`` (the report's
 baseline), ``genetic`` (Algorithm 1), ``cmaes`` (the ``cma`` library),
-``random`` (the floor), and Optuna's ``tpe``, ``gp`` (one objective), ``nsga2`` and ``motpe``
-(fronts).
+``random`` (the floor), Optuna's ``tpe``, ``gp`` (one objective), ``nsga2`` and ``motpe``
+(fronts), and ``map_elites`` (pyribs: the best design of every atlas cell).
 A kind's module is imported the first time it is asked for, so a hill-climbing run never
-pays for importing torch (about 1.5 s and 250 MiB) and only CMA-ES imports ``cma``.
+pays for importing torch (about 1.5 s and 250 MiB), only CMA-ES imports ``cma`` and only
+MAP-Elites imports ``ribs`` (7-10 s: numba, scikit-learn, pandas and torch).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import importlib
 from typing import Any
 
 from roachevo.optim import base
-from roachevo.optim.base import Optimiser, SearchSpace, register
+from roachevo.optim.base import CellAxis, Optimiser, SearchSpace, register
 
 MODULES = {
     "reinforce": "roachevo.optim.reinforce",
@@ -27,6 +28,7 @@ MODULES = {
     "gp": "roachevo.optim.optuna_samplers",
     "nsga2": "roachevo.optim.optuna_samplers",
     "motpe": "roachevo.optim.optuna_samplers",
+    "map_elites": "roachevo.optim.map_elites",
 }
 _CLASSES = {
     "Reinforce": "reinforce",
@@ -39,6 +41,7 @@ _CLASSES = {
     "Gp": "gp",
     "Nsga2": "nsga2",
     "Motpe": "motpe",
+    "MapElites": "map_elites",
 }
 
 
@@ -67,4 +70,13 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = [*_CLASSES, "Optimiser", "SearchSpace", "create", "load", "register", "registered"]
+__all__ = [
+    *_CLASSES,
+    "CellAxis",
+    "Optimiser",
+    "SearchSpace",
+    "create",
+    "load",
+    "register",
+    "registered",
+]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from roachevo.spec.base import SpecModel
 
@@ -153,6 +153,52 @@ class Nsga2Options(_Budget):
     )
 
 
+class MapElitesOptions(_Budget):
+    """MAP-Elites through pyribs: the best design of every atlas cell, Iso+LineDD or CMA-ME."""
+
+    kind: Literal["map_elites"] = Field("map_elites", description="Optimiser kind.")
+    emitter: Literal["iso_line", "cma_me"] = Field(
+        "iso_line",
+        description=(
+            "'iso_line': Gaussian + line variation of archived elites (Vassiliades & Mouret "
+            "2018); 'cma_me': a CMA-ES per emitter ranked by archive improvement (Fontaine et "
+            "al. 2020)."
+        ),
+    )
+    iso_sigma: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.05, description="iso_line: std of the isotropic Gaussian, in normalised units [-]."
+    )
+    line_sigma: Annotated[float, Field(ge=0, le=10)] = Field(
+        0.2, description="iso_line: std of the step along the line between two elites [-]."
+    )
+    sigma0: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.2, description="cma_me: initial step size of each ES, in normalised units [-]."
+    )
+    emitters: Count = Field(
+        1, description="Emitters sharing the archive; each asks population / emitters [-]."
+    )
+
+    @field_validator("emitters")
+    @classmethod
+    def _emitters_divide_population(cls, emitters: int, info: ValidationInfo) -> int:
+        population = info.data.get("population")
+        if population is not None and population % emitters:
+            raise ValueError(
+                f"population ({population}) must be a multiple of emitters ({emitters}): "
+                "every emitter asks the same number of designs"
+            )
+        return emitters
+
+    @model_validator(mode="after")
+    def _cma_me_needs_two(self) -> MapElitesOptions:
+        if self.emitter == "cma_me" and self.population < 2 * self.emitters:
+            raise ValueError(
+                f"cma_me needs at least 2 designs per emitter, not {self.population} for "
+                f"{self.emitters} emitter(s)"
+            )
+        return self
+
+
 Optimiser = Annotated[
     ReinforceOptions
     | ActorCriticOptions
@@ -163,7 +209,8 @@ Optimiser = Annotated[
     | TpeOptions
     | GpOptions
     | Nsga2Options
-    | MotpeOptions,
+    | MotpeOptions
+    | MapElitesOptions,
     Field(discriminator="kind"),
 ]
 
@@ -209,6 +256,7 @@ RESTART_DEFAULTS = {
     "gp": "never",
     "nsga2": "never",
     "motpe": "never",
+    "map_elites": "never",  # the archive is the result: it must persist over the budget
 }
 
 
