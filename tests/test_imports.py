@@ -11,7 +11,7 @@ import pytest
 
 from .conftest import ROOT
 
-HEAVY = ("torch", "mujoco", "dm_control", "matplotlib")
+HEAVY = ("torch", "mujoco", "dm_control", "matplotlib", "ribs")
 
 # A package may import only packages of a LOWER rank (or itself).
 RANK = {
