@@ -228,6 +228,43 @@ def test_dry_run_lists_every_run_and_runs_nothing(tmp_path: Path) -> None:
     assert not (tmp_path / "studies").exists()
 
 
+def test_dry_run_states_what_the_seeds_can_show(tmp_path: Path) -> None:
+    from roachevo.paired import detectable_for
+
+    path = _tiny(tmp_path)
+    power = json.loads(_cli("study", str(path), "--dry-run", "--json").stdout)["power"]
+    assert "m 2 / 2^n" in power["rule"] and "s_d / sqrt(n)" in power["rule"]
+    flat, hilly = power["scenarios"]
+    assert (flat["scenario"], hilly["scenario"]) == ("flat-straight", "hilly-straight")
+    # two groups of seeds 0-1: one paired comparison, whose best p is 2 / 2^2 = 0.5
+    assert flat["groups"] == ["flat-straight-hill_climb", "flat-straight-reinforce"]
+    assert (flat["design"], flat["seeds"], flat["comparisons"]) == ("paired by seed", 2, 1)
+    assert flat["min_p_adjusted"] == 0.5 and flat["can_reach_alpha"] is False
+    assert flat["seeds_needed"] == 6  # 2 / 2^5 = 0.0625, 2 / 2^6 = 0.031
+    # no run has finished: no noise estimate, only the factor of the unknown s_d
+    assert flat["sd"] is None and flat["detectable"] is None
+    assert flat["detectable_per_sd"] == pytest.approx(detectable_for(1.0, 2))
+    assert flat["validation"]["note"].startswith("nothing varies between episodes")
+    t = power["transfers"]
+    assert (t["rows"], t["seeds"], t["episodes"], t["min_p_adjusted"]) == (2, 2, 1, 1.0)
+    text = _cli("study", str(path), "--dry-run").stderr
+    assert (
+        "flat-straight: 2 groups, 1 comparison(s), paired by seed, 2 seeds: the smallest "
+        "Holm-adjusted p is 0.5, not below 0.05, so every pair will say 'too few seeds to tell', "
+        "whatever the runs find (6 seeds would be needed)" in " ".join(text.split())
+    )
+    assert "= 9.96 s_d (s_d, the standard deviation of the per-seed differences, is unknown" in (
+        " ".join(text.split())
+    )
+
+
+def test_seeds_needed_for_a_holm_family() -> None:
+    from roachevo.runs.study_power import seeds_needed
+
+    # 2 / 2^n below 0.05 from 6 seeds; 3 pairs need 3 * 2 / 2^n < 0.05: 7; 6 pairs: 8
+    assert [seeds_needed(m) for m in (1, 3, 6, 20)] == [6, 7, 8, 10]
+
+
 # -- running ----------------------------------------------------------------------------------
 
 
@@ -307,8 +344,41 @@ def test_compare_a_study_directory_writes_the_report_per_scenario(finished: Path
         assert (finished / "report" / scenario / "learning_curves.png").stat().st_size > 10_000
         assert (finished / "report" / scenario / "comparison.json").is_file()
     assert len(data["transfer"]) == 2
+    for scenario, entry in data["scenarios"].items():
+        # the groups share seeds 0-1: paired by seed, one Holm family per scenario
+        [pair] = entry["pairs"]
+        assert pair["design"] == "paired by seed" and pair["p"] is not None
+        assert pair["p_adjusted"] == pair["p"] and pair["min_p_adjusted"] == 0.5
+        assert pair["family"] == (
+            f"Holm-adjusted over 1 comparison (every pair of scenario {scenario})"
+        )
+        assert entry["family"]["of"] == f"every pair of scenario {scenario}"
+        assert pair["verdict"] == "too few seeds to tell"
+    for row in data["transfer"]:
+        test = row["by_seed"]
+        assert test["n"] == 2 and test["family"] == (
+            "Holm-adjusted over 2 comparisons (the rows of the transfer table)"
+        )
+        assert test["verdict"] == "too few seeds to tell"
+    assert data["format"] == "roachevo-study-report/2"
     shown = _cli("compare", str(finished))
     assert "Transfer" in shown.stderr and "flat-straight-reinforce" in shown.stderr
+    assert "signed-rank p Holm-adjusted over 2 comparisons (the rows of the transfer table)" in (
+        " ".join(shown.stderr.split())
+    )
+    assert "every pair of scenario flat-straight" in " ".join(shown.stderr.split())
+    # with finished runs the dry run estimates the noise of the per-seed differences
+    power = json.loads(
+        _cli("study", str(finished.parent.parent / "tiny.yaml"), "--dry-run", "--json").stdout
+    )["power"]
+    flat = power["scenarios"][0]
+    assert flat["sd"] is not None and flat["detectable"] == pytest.approx(
+        flat["sd"] * flat["detectable_per_sd"]
+    )
+    assert flat["sd_from"] == (
+        "finished runs: flat-straight-hill_climb - flat-straight-reinforce (2 seeds)"
+    )
+    assert power["transfers"]["sd"] is not None
 
 
 @pytest.mark.slow
@@ -338,7 +408,12 @@ def test_transfers_of_an_unfinished_study_are_those_of_its_finished_runs(
     assert "evaluating" not in again.stderr and "the runs finished so far" in again.stderr
     shown = json.loads(_cli("compare", str(root), "--json").stdout)
     assert shown["transfer_partial"] is True
-    assert {t["group"]: t for t in shown["transfer"]} == got
+    # the report adds each row's test over seeds (by_seed) to the transfers as evaluated
+    assert {
+        t["group"]: {k: v for k, v in t.items() if k != "by_seed"} for t in shown["transfer"]
+    } == got
+    partial_test = next(t for t in shown["transfer"] if t["group"] == "flat-straight-reinforce")
+    assert partial_test["by_seed"]["n"] == 1 and partial_test["by_seed"]["verdict"] == "not tested"
     assert not (root / "runs" / "flat-straight-reinforce" / "flat-straight-reinforce-s1").exists()
 
 

@@ -345,14 +345,27 @@ def fronts_table(fronts: dict[str, Any]) -> Table:
 
 def transfer_table(transfers: list[dict[str, Any]], partial: bool = False) -> Table:
     """Trained on one scenario, evaluated on another: objective [-] of each group's final
-    designs (median over seeds) minus the standard leg's on the same episodes; ``partial``:
-    of the runs finished so far (``roachevo study --transfers``)."""
+    designs (median over seeds) minus the standard leg's on the same episodes, and the
+    designs against the standard paired by seed (signed-rank p, Holm-adjusted over the
+    table's rows, verdict); ``partial``: of the runs finished so far (``roachevo study
+    --transfers``)."""
     import statistics
 
+    from rich.markup import escape
     from rich.table import Table
 
+    from roachevo.report.study_report import transfer_tests
+
+    if not all("by_seed" in t for t in transfers):
+        transfers = transfer_tests(transfers)
+    tested = [t["by_seed"] for t in transfers if t["by_seed"] and t["by_seed"]["p"] is not None]
+    family = tested[0]["family"] if tested else "nothing tested"
     which = "the runs finished so far" if partial else "final designs re-evaluated"
-    table = Table(title=f"Transfer ({which}; objective [-], lower is better)", header_style="bold")
+    title = (
+        f"Transfer ({which}; objective [-], lower is better; designs vs the standard paired by "
+        f"seed, signed-rank p {family})"
+    )
+    table = Table(title=escape(title), header_style="bold")
     for column in (
         "group",
         "trained on",
@@ -362,12 +375,16 @@ def transfer_table(transfers: list[dict[str, Any]], partial: bool = False) -> Ta
         "designs (median)",
         "median minus standard",
         "beat the standard",
+        "p",
+        "p, Holm",
+        "verdict",
     ):
         table.add_column(column)
     for t in transfers:
         values = [r["objective"] for r in t["runs"] if r["objective"] is not None]
         median = statistics.median(values) if values else None
         diff = t["median_minus_standard"]
+        test = t["by_seed"] or {}
         table.add_row(
             t["group"],
             t["train"],
@@ -377,6 +394,9 @@ def transfer_table(transfers: list[dict[str, Any]], partial: bool = False) -> Ta
             _num(median),
             "-" if diff is None else f"{diff:+.4g}",
             f"{t['beats_standard']} of {len(t['runs'])}",
+            _p(test.get("p")),
+            _p(test.get("p_adjusted")),
+            test.get("verdict", "not tested"),
         )
     return table
 

@@ -92,6 +92,7 @@ def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) 
     from rich.table import Table
 
     from roachevo.runs import study as studies
+    from roachevo.runs.study_power import study_power
 
     n = _workers(loaded, workers)
     bare = studies.measure_costs(loaded)
@@ -110,6 +111,7 @@ def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) 
         "bare_episode_s": {k: round(v, 5) for k, v in bare.items()},
         "observed_episode_s": {k: round(v, 5) for k, v in observed.items()},
         "transfers": [t.model_dump() for t in loaded.study.transfer],
+        "power": study_power(loaded, planned),
     }
     if json_:
         print_json(data)
@@ -145,6 +147,90 @@ def _dry_run(loaded: Any, planned: list[Any], workers: int | None, json_: bool) 
     )
     for t in loaded.study.transfer:
         err.print(f"then: final designs of {t.train} re-evaluated on {t.test}", markup=False)
+    for line in power_lines(data["power"]):
+        err.print(line, markup=False)
+
+
+def power_lines(power: dict[str, Any]) -> list[str]:
+    """``roachevo study --dry-run``'s power statement, one line per scenario (and its
+    validation); the rule first."""
+    lines = [f"power (what the report's tests can show; rule: {power['rule']}):"]
+    for s in power["scenarios"]:
+        lines.append(f"  {s['scenario']}: {_comparisons(s)}; {_detectable(s)}")
+        lines.append(f"  {s['scenario']} held-out validation: {_validation(s['validation'])}")
+    t = power["transfers"]
+    if t:
+        row = {
+            "comparisons": t["rows"], "seeds": t["seeds"], "groups": [None, None],
+            "design": "paired by seed", "min_p_adjusted": t["min_p_adjusted"],
+            "can_reach_alpha": t["can_reach_alpha"], "seeds_needed": t["seeds_needed"],
+            "detectable_per_sd": t["detectable_per_sd"], "detectable": t["detectable"],
+            "detectable_share": None, "sd": t["sd"], "sd_from": "the transfers evaluated so far",
+        }  # fmt: skip
+        episodes = {
+            "episodes": t["episodes"], "top_k": t["designs_per_family"],
+            "detectable_per_sd": t["episode_detectable_per_sd"],
+            "detectable": t["episode_detectable"], "sd": t["episode_sd"],
+            "sd_from": "the transfers evaluated so far",
+            "note": None if t["episodes"] >= 2 else "one deterministic episode: nothing tested",
+        }  # fmt: skip
+        text = _comparisons(row, "row").replace("2 groups, ", "", 1)
+        lines.append(f"  transfers (rows: a group on a transfer, designs vs the standard): {text}")
+        lines.append(f"  transfers: {_detectable(row, 'a transfer has two finished seeds')}")
+        lines.append(
+            f"  transfers' episodes (Holm over a group's designs): {_validation(episodes)}"
+        )
+    return lines
+
+
+def _comparisons(s: dict[str, Any], unit: str = "pair") -> str:
+    m, n = s["comparisons"], s["seeds"]
+    if not m:
+        return f"{len(s['groups'])} group, nothing to compare"
+    head = f"{len(s['groups'])} groups, {m} comparison(s), {s['design']}, {n} seeds"
+    least = s["min_p_adjusted"]
+    if s["can_reach_alpha"]:
+        return f"{head}: the smallest Holm-adjusted p is {least:.3g}, below 0.05"
+    needed = f" ({s['seeds_needed']} seeds would be needed)" if s["seeds_needed"] else ""
+    return (
+        f"{head}: the smallest Holm-adjusted p is {least:.3g}, not below 0.05, so every {unit} "
+        f"will say 'too few seeds to tell', whatever the runs find{needed}"
+    )
+
+
+def _detectable(s: dict[str, Any], until: str = "two groups share two finished seeds") -> str:
+    per_sd = s["detectable_per_sd"]
+    if per_sd is None:
+        return "no detectable difference with fewer than 2 seeds"
+    formula = f"{per_sd:.3g} s_d"
+    if s["detectable"] is None:
+        return (
+            f"smallest difference detectable at 80 % power = {formula} (s_d, the standard "
+            f"deviation of the per-seed differences, is unknown until {until})"
+        )
+    share = (
+        f", {100 * s['detectable_share']:.2g} % of the objective" if s["detectable_share"] else ""
+    )
+    return (
+        f"smallest difference detectable at 80 % power = {formula} = {s['detectable']:.3g}"
+        f"{share} (s_d {s['sd']:.3g} from {s['sd_from']})"
+    )
+
+
+def _validation(v: dict[str, Any]) -> str:
+    if v.get("note"):
+        return v["note"]
+    head = f"{v['episodes']} paired episodes per design, Holm over {v['top_k']} designs"
+    formula = f"{v['detectable_per_sd']:.3g} s_e"
+    if v["detectable"] is None:
+        return (
+            f"{head}: smallest difference detectable at 80 % power = {formula} (s_e, the "
+            "standard deviation of the episode differences, is unknown until a run finishes)"
+        )
+    return (
+        f"{head}: smallest difference detectable at 80 % power = {formula} = "
+        f"{v['detectable']:.3g} (s_e {v['sd']:.3g} from {v['sd_from']})"
+    )
 
 
 def _plan_row(p: Any, observed: dict[str, float], bare: dict[str, float], n: int) -> dict[str, Any]:

@@ -345,9 +345,10 @@ def pair_comparison(a: Group, b: Group) -> dict[str, Any]:
     )
 
 
-def build_comparison(arguments: Sequence[str]) -> Comparison:
+def build_comparison(arguments: Sequence[str], family: str | None = None) -> Comparison:
     """Read every argument's runs and compute every table, statistic and curve record (and,
-    for pareto runs, the hypervolumes and the fronts' overlay)."""
+    for pareto runs, the hypervolumes and the fronts' overlay); ``family`` names the pairs'
+    multiplicity family (default :data:`FAMILY`, a study's report names its scenario)."""
     if not arguments:
         raise CompareError("give at least one run directory or group of runs")
     groups = _unique_labels([load_group(a) for a in arguments])
@@ -363,24 +364,26 @@ def build_comparison(arguments: Sequence[str]) -> Comparison:
         curves=curve_records({g.label: [r.curve for r in g.runs] for g in groups}),
         mixed_versions=mixed_versions(groups),
         fronts=fronts,
-        family=family_of(pairs, fronts),
+        family=family_of(pairs, fronts, family or FAMILY),
     )
 
 
 FAMILY = "every pair this compare prints"
 
 
-def family_of(pairs: list[dict[str, Any]], fronts: FrontComparison | None) -> dict[str, Any]:
+def family_of(
+    pairs: list[dict[str, Any]], fronts: FrontComparison | None, what: str = FAMILY
+) -> dict[str, Any]:
     """Holm-adjust the final objectives' pairs and the hypervolumes' pairs as one family (in
     place: ``p_adjusted``, ``verdict``, ``sentence`` of each); what the family is."""
     members = pairs + (list(fronts.section["pairs"]) if fronts is not None else [])
-    pairwise.adjust_family(members, FAMILY)
+    pairwise.adjust_family(members, what)
     tested = sum(p["p_adjusted"] is not None for p in members)
     return {
         "method": pairwise.HOLM,
         "comparisons": tested,
-        "of": FAMILY,
-        "text": pairwise.family_text(tested, FAMILY),
+        "of": what,
+        "text": pairwise.family_text(tested, what),
         "paired": sum(p["design"] == pairwise.PAIRED and p["p"] is not None for p in members),
         "unpaired": sum(p["design"] == pairwise.UNPAIRED and p["p"] is not None for p in members),
     }
