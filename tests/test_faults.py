@@ -314,3 +314,22 @@ def test_disk_errors_other_than_full_are_named(tmp_path: Path, monkeypatch) -> N
     result = runner.invoke(app, ["run", QUICK, "--runs-dir", str(tmp_path), *SMALL])
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert "Input/output error" in result.stderr or "I/O" in result.stderr
+
+
+def test_an_atlas_run_killed_and_resumed_equals_the_uninterrupted_run(
+    tmp_path: Path, launcher: Launcher
+) -> None:
+    """MAP-Elites' archive (replayed from its seeds and history) and the atlas's validation
+    survive SIGKILL + resume: the rows and atlas.json equal the uninterrupted run's."""
+    spec = ROOT / "examples" / "atlas-flat-straight.yaml"
+    settings = [
+        *PARETO_SMALL[:-2],  # all but validation.episodes=0
+        *("--set", "validation.episodes=3", "--set", "validation.top_k=1"),
+    ]
+    run_dir, done = launcher.kill_chain(OPTIMISER_POINTS, tmp_path / "crash", spec, settings)
+    assert done == [2, 1, 3]
+    reference = _run(spec, tmp_path / "ref", settings)
+    assert run_rows(_resumed(run_dir)) == run_rows(reference)
+    atlas = (run_dir / "atlas.json").read_text()
+    assert atlas == (reference / "atlas.json").read_text()
+    assert json.loads(atlas)["validated"] and json.loads(atlas)["cells"]
