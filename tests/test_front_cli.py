@@ -277,7 +277,7 @@ def test_pick_needs_a_run_directory(runs: dict[str, Path]) -> None:
     result = _cli("evaluate", spec, "--design", "standard", "--pick", "front:1")
     assert result.exit_code == 2 and "needs --design RUN_DIR" in result.stderr
     result = _cli("evaluate", spec, "--design", runs["validated"], "--pick", "worst")
-    assert result.exit_code == 2 and "--pick must be best or front:K" in result.stderr
+    assert result.exit_code == 2 and "--pick must be best, front:K or cell:KEY" in result.stderr
 
 
 def test_weighted_runs_show_no_front(runs: dict[str, Path]) -> None:
