@@ -29,12 +29,20 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from reproduction_claims import METHODS, claims, counts_of, majority, pair
+from reproduction_claims import (
+    METHODS,
+    adjust_page,
+    claim_tests,
+    claims,
+    counts_of,
+    eq33_pair,
+    majority,
+    method_pairs,
+)
 from reproduction_doc import PARAMETERS, SCENARIOS, write_document
 
 from roachevo import stats
 from roachevo.design.gene_table import REPORT_GENES, gene_ranges
-from roachevo.report import pairwise
 from roachevo.report.compare import group_summary, load_run
 from roachevo.report.compare_records import Group
 from roachevo.report.curves import curve_records, render_learning_curves
@@ -126,37 +134,7 @@ def scenario_numbers(
             "held_out": None if entry is None else _held_out_numbers(entry),
             "cross_track": _cross_track(group),
         }
-    for rl in ("reinforce", "actor_critic"):
-        for other in ("hill_climb",) + (("reinforce",) if rl == "actor_critic" else ()):
-            a, b = data["methods"].get(rl), data["methods"].get(other)
-            if a is None or b is None:
-                continue
-            data["pairs"]["search"].append(
-                pair(
-                    METHODS[rl],
-                    a["search_objective"],
-                    METHODS[other],
-                    b["search_objective"],
-                    "search objective",
-                    (a["seeds"], b["seeds"]),
-                )
-            )
-            if (
-                a["held_out"]
-                and b["held_out"]
-                and a["held_out"]["seeds"]
-                and b["held_out"]["seeds"]
-            ):
-                data["pairs"]["held_out"].append(
-                    pair(
-                        METHODS[rl],
-                        a["held_out"]["objective"],
-                        METHODS[other],
-                        b["held_out"]["objective"],
-                        "held-out objective",
-                        (a["held_out"]["seeds"], b["held_out"]["seeds"]),
-                    )
-                )
+    data["pairs"] = method_pairs(data["methods"])
     data["explored"] = {m: explored(g) for m, g in records.items()}
     curves = curve_records({METHODS[m]: [r.curve for r in g.runs] for m, g in records.items()})
     data["curves"] = [
@@ -299,27 +277,7 @@ def eq33_numbers(groups: dict[str, list[Any]], entries: list[dict]) -> dict[str,
     }
     mine, theirs = robust.get(EQ33), robust.get("flat-straight-actor_critic")
     if mine and theirs:
-
-        def eq31(entry: dict) -> tuple[list[float], list[int]]:
-            rows = [r for r in entry["runs"] if r["metrics"]]
-            return (
-                [
-                    0.025 * r["metrics"]["cost_of_transport"] + r["metrics"]["deviation"]
-                    for r in rows
-                ],
-                [r["seed"] for r in rows],
-            )
-
-        a, sa = eq31(mine)
-        b, sb = eq31(theirs)
-        out["pair"] = pair(
-            "Actor-Critic, Eq. 3.3",
-            a,
-            "Actor-Critic, Eq. 3.1",
-            b,
-            "held-out Eq. 3.1 objective",
-            (sa, sb),
-        )
+        out["pair"] = eq33_pair(mine, theirs)
         other = [r["design"] for r in theirs["runs"] if r["design"]]
         choices = {
             name: (
@@ -333,6 +291,35 @@ def eq33_numbers(groups: dict[str, list[Any]], entries: list[dict]) -> dict[str,
             choices["Eq. 3.3"] == choices["Eq. 3.1"] and None not in choices["Eq. 3.3"]
         )
     return out
+
+
+def standard_design() -> dict[str, Any]:
+    """The standard leg's design (the report's scenarios share it), for the tip claims."""
+    from roachevo.design.genome import design_from_tip
+    from roachevo.spec.loader import load_spec
+
+    spec = load_spec(ROOT / "examples" / "flat-straight.yaml").spec
+    return design_from_tip(spec.robot.standard_tip).to_dict()
+
+
+def restate(numbers: dict[str, Any]) -> dict[str, Any]:
+    """Every statistic and verdict of the page from its measured numbers, by this version's
+    rules (the one path of a study's page and of ``--from-json``): the methods' pairs, paired
+    by seed; Eq. 3.3 against Eq. 3.1 from the transfers; the claims' other tests; the three
+    Holm families (``reproduction_claims.adjust_page``); Table 5.3 ranges; the claims."""
+    for scenario in numbers["scenarios"].values():
+        scenario["pairs"] = method_pairs(scenario["methods"])
+        for method in scenario["methods"].values():
+            method["ranges"] = ranges(method["designs"])
+    eq = numbers.get("eq3_3")
+    robust = held_out(numbers.get("transfers") or [], "robust-flat-straight")
+    if eq and robust.get(EQ33) and robust.get("flat-straight-actor_critic"):
+        eq["pair"] = eq33_pair(robust[EQ33], robust["flat-straight-actor_critic"])
+    numbers.setdefault("standard_design", standard_design())
+    numbers["claim_tests"] = claim_tests(numbers)
+    adjust_page(numbers)
+    numbers["claims"] = claims(numbers)
+    return compact(stats.json_ready(numbers))
 
 
 # -- figures -----------------------------------------------------------------------------------
@@ -416,35 +403,17 @@ def same_as(old: dict[str, Any], new: dict[str, Any]) -> str:
 
 
 def rewrite(source: Path, out: Path) -> int:
-    """The page and JSON again from the measured numbers in ``source``: every pair's sentence
-    (``pairwise.sentence``), every Table 5.3 range (``ranges``, from the final designs) and
-    every claim (``claims``) by the rules of this version; the figures are left as they are
+    """The page and JSON again from the measured numbers in ``source``: every statistic and
+    verdict by the rules of this version (:func:`restate`); the figures are left as they are
     (they draw numbers, not verdicts)."""
     numbers = json.loads(source.read_text())
     if numbers.get("format") != "roachevo-reproduction/1":
         print(f"{source}: not a reproduction.json (format {numbers.get('format')!r})")
         return 2
-    _resentence(numbers)
-    for scenario in numbers["scenarios"].values():
-        for method in scenario["methods"].values():
-            method["ranges"] = ranges(method["designs"])
-    numbers["claims"] = claims(numbers)
-    (out / "reproduction.json").write_text(
-        json.dumps(compact(numbers), indent=1, allow_nan=False) + "\n"
-    )
+    numbers = restate(numbers)
+    (out / "reproduction.json").write_text(json.dumps(numbers, indent=1, allow_nan=False) + "\n")
     print(write_document(numbers, out))
     return 0
-
-
-def _resentence(value: Any) -> None:
-    if isinstance(value, dict):
-        if "sentence" in value and "mann_whitney" in value and "wins" in value:
-            value["sentence"] = pairwise.sentence(value)
-        for v in value.values():
-            _resentence(v)
-    elif isinstance(value, list):
-        for v in value:
-            _resentence(v)
 
 
 def _evaluating(what: str) -> None:
@@ -484,11 +453,6 @@ def main(argv: list[str] | None = None) -> int:
         eq["curves"] = [c.as_dict() for c in eq["curves"]]
     numbers["eq3_3"] = eq
     numbers["transfers"] = entries
-    published = compact(stats.json_ready(numbers))
-    # bench/reproduction_claims.py, on the numbers as published: the verdicts any reader can
-    # derive again from reproduction.json (``--from-json``), to the last printed digit
-    numbers["claims"] = claims(published)
-    published["claims"] = compact(stats.json_ready(numbers["claims"]))
     status = json.loads((studies.study_dir(loaded) / "study.json").read_text())
     finished = sum(len(v) for v in groups.values())
     numbers["study"] = {
@@ -506,13 +470,15 @@ def main(argv: list[str] | None = None) -> int:
         )
         / 3600,
     }
-    published["study"] = compact(stats.json_ready(numbers["study"]))
     held_out_figure(numbers, out / "img" / "reproduction-held-out.png")
+    # bench/reproduction_claims.py, on the numbers as published: the statistics and verdicts
+    # any reader can derive again from reproduction.json (``--from-json``), to the last digit
+    published = restate(compact(stats.json_ready(numbers)))
     previous = out / "reproduction.json"
     if previous.is_file():
         print(same_as(json.loads(previous.read_text()), published))
     previous.write_text(json.dumps(published, indent=1, allow_nan=False) + "\n")
-    print(write_document(numbers, out))
+    print(write_document(published, out))
     return 0
 
 

@@ -90,8 +90,12 @@ def scenario_section(name: str, s: dict[str, Any], report: dict[str, Any]) -> li
     lines += paths_section(name, s)
     lines += [
         "",
-        "**RL against hill climbing** (bootstrap 95 % CI of the median difference "
-        "over seeds, Mann-Whitney U, Cliff's delta; negative: the first is better):",
+        "**RL against hill climbing, actor-critic against REINFORCE** (paired by seed: the "
+        "methods of a seed share their random start and held-out episodes, so each comparison "
+        "is of the per-seed differences, a - b, negative: the first is better; mean and 95 % "
+        "t-interval, exact signed-rank p, sign test beside it, the smallest difference "
+        "detectable at 80 % power; the held-out comparisons are Holm-adjusted over the "
+        "claims' tests of this page, the search-objective ones over their own family):",
         "",
     ]
     lines += [_pair_line(p) for kind in ("search", "held_out") for p in s["pairs"][kind]]
@@ -252,7 +256,9 @@ VALIDATION_TEXT = (
     "variant (`examples/robust-*.yaml`, curved ones with the report's arc: other ground "
     "friction and, on hills, another hill map per episode, start pose and gait phase, "
     "payload, torque limits, sensor noise), never seen by the search; 'better / worse' counts "
-    "seeds whose paired 95 % CI of the difference lies below / above 0."
+    "seeds whose final design's paired t-test against the standard leg over those episodes "
+    "is below 0.05 after Holm's adjustment over the page's 60 such tests (the final designs "
+    "of every method and scenario: one family), lower / higher."
 )
 
 
@@ -306,6 +312,51 @@ def eq33_section(eq: dict[str, Any] | None) -> list[str]:
     return lines + [""]
 
 
+def families_text(numbers: dict[str, Any]) -> str:
+    """The page's families of tests and what 5 seeds can show, from the numbers."""
+    families = numbers.get("families") or {}
+    if not families:
+        return ""
+    claims, search, standard = (families[k] for k in ("claims", "search", "standard"))
+    pairs = [p for s in numbers["scenarios"].values() for p in s["pairs"]["held_out"]]
+    pairs += [numbers["eq3_3"]["pair"]] if (numbers.get("eq3_3") or {}).get("pair") else []
+    tested = [p for p in pairs if p.get("p") is not None]
+    text = (
+        f"**Statistics.** Methods are compared paired by seed (the methods of a seed share "
+        "their random start and their held-out episodes; the replicate is the seed, never an "
+        "episode), with the exact signed-rank test of the per-seed differences and the "
+        "t-interval of their mean. Every verdict is Holm-adjusted in a stated family: the "
+        f"claims' tests ({claims['comparisons']} tests: the held-out comparisons of methods, "
+        "Eq. 3.3 against Eq. 3.1, the tip sizes and the CoT-deviation correlations), the "
+        f"search-objective comparisons ({search['comparisons']}, shown beside the held-out "
+        "ones, no claim rests on them) and the final designs against the standard leg "
+        f"({standard['comparisons']} paired t-tests over 32 held-out episodes each)."
+    )
+    if tested:
+        n = min(p["n"] for p in tested)
+        least = min(p["min_p_adjusted"] for p in tested)
+        detect = [p["detectable"] for p in tested if p.get("detectable") is not None]
+        share = [
+            p["detectable"] / abs(p["median_b"])
+            for p in tested
+            if p.get("detectable") is not None and p.get("median_b")
+        ]
+        text += (
+            f" **Power:** with {n} seeds a paired test gives at best p = 2 / 2^{n} = "
+            f"{2 / 2**n:.4g}, and after Holm over the claims' {claims['comparisons']} tests a "
+            f"method comparison can reach at best {least:.3g}: no comparison of methods on "
+            "this page can come out better or worse, whatever the runs did, so each says "
+            "'too few seeds to tell' (not 'within noise')."
+        )
+        if detect:
+            text += (
+                f" The smallest differences their seeds could detect at 80 % power are "
+                f"{min(detect):.2g} to {max(detect):.2g} of the held-out objective "
+                f"({100 * min(share):.2g} to {100 * max(share):.2g} % of it)."
+            )
+    return text
+
+
 def claims_section(rows: list[dict[str, Any]]) -> list[str]:
     lines = [
         "## The report's claims",
@@ -327,12 +378,15 @@ def in_short(numbers: dict[str, Any]) -> str:
     how many beat the standard leg on the search episode and on the held-out episodes, the
     shapes and joint counts they chose, and the claims' verdicts."""
     designs, search_below, verdicts = [], 0, {"better": 0, "worse": 0, "within noise": 0}
+    raw = {"better": 0, "worse": 0, "within noise": 0}
     for s in numbers["scenarios"].values():
         for m in s["methods"].values():
             designs += m["designs"]
             search_below += sum(v < m["standard_objective"] for v in m["search_objective"])
             for p in (m.get("held_out") or {}).get("paired", []):
                 verdicts[p["verdict"]] = verdicts.get(p["verdict"], 0) + 1
+                first = p.get("verdict_unadjusted", p["verdict"])
+                raw[first] = raw.get(first, 0) + 1
     shapes = ", ".join(f"{v} {k}s" for k, v in sorted(counts_of(designs, "primitive").items()))
     joints = ", ".join(f"{k}: {v}" for k, v in sorted(counts_of(designs, "joints").items()))
     kinds: dict[str, list[str]] = {}
@@ -341,15 +395,23 @@ def in_short(numbers: dict[str, Any]) -> str:
     tally = "; ".join(f"{len(v)} {k}" for k, v in sorted(kinds.items()))
     named = " ".join(
         f"{k.capitalize()}: {'; '.join(kinds[k])}."
-        for k in ("reproduced", "not reproduced", "inconclusive")
+        for k in ("reproduced", "not reproduced", "too few seeds to tell", "inconclusive")
         if kinds.get(k)
+    )
+    family = (numbers.get("families") or {}).get("standard")
+    adjusted = (
+        f" (paired t-tests, Holm-adjusted over the {family['comparisons']} final designs; "
+        f"unadjusted: {raw['better']} better, {raw['worse']} worse, {raw['within noise']} "
+        "within noise)"
+        if family
+        else " (paired 95 % CI of the difference)"
     )
     return (
         f"{len(designs)} final designs (3 methods x 4 scenarios x the finished seeds): "
         f"{search_below} end below the standard leg on the one episode their search saw. On "
         f"the held-out episodes, against the standard leg: {verdicts['better']} better, "
-        f"{verdicts['worse']} worse, {verdicts['within noise']} within noise (paired 95 % "
-        f"CI of the difference). Shapes: {shapes or 'none'}. Joints per leg: "
+        f"{verdicts['worse']} worse, {verdicts['within noise']} within noise{adjusted}. "
+        f"Shapes: {shapes or 'none'}. Joints per leg: "
         f"{joints or 'none'}. Claims: {tally}. {named}"
     ).strip()
 
@@ -384,6 +446,8 @@ def write_document(numbers: dict[str, Any], out: Path) -> Path:
         f"**In short.** {in_short(numbers)}",
         "",
     ]
+    stated = families_text(numbers)
+    lines += [stated, ""] if stated else []
     lines += claims_section(numbers["claims"])
     for name in SCENARIOS:
         lines += scenario_section(name, numbers["scenarios"][name], report)

@@ -291,6 +291,16 @@ def test_matching_seeds_are_paired_and_five_of_five_is_too_few_seeds_to_tell() -
     assert one["within_noise"] is None and one["p_adjusted"] is None
 
 
+def test_identical_seeds_have_no_sign_test_and_are_too_few_to_tell() -> None:
+    seeds = (0, 1, 2)
+    same = pairwise.compare_samples(
+        pairwise.Sample("a", (0.3, 0.2, 0.4), seeds), pairwise.Sample("b", (0.3, 0.2, 0.4), seeds)
+    )
+    assert same["p"] == 1.0 and same["paired"]["sign_p"] is None
+    assert same["verdict"] == "too few seeds to tell"
+    assert "sign test p = n/a (no difference is non-zero)" in same["sentence"]
+
+
 def test_unmatched_seeds_fall_back_to_the_unpaired_test_and_say_why() -> None:
     a = pairwise.Sample("reinforce", tuple(REINFORCE), (0, 1, 2, 3, 4))
     pair = pairwise.compare_samples(a, pairwise.Sample("b", tuple(HILL), (0, 1, 2, 5, 6)))

@@ -263,7 +263,9 @@ def family_text(count: int, what: str = "") -> str:
 def adjust_family(pairs: list[dict[str, Any]], what: str = "") -> list[dict[str, Any]]:
     """Holm-adjust the p-values of ``pairs`` (one family: ``what`` says which) in place:
     ``p_adjusted``, ``family``, then each pair's ``verdict``, ``within_noise`` and
-    ``sentence`` from its adjusted p. Pairs without a test keep ``p_adjusted`` None."""
+    ``sentence`` from its adjusted p. Pairs without a test keep ``p_adjusted`` None. A member
+    that is no pair of :func:`compare_samples` (a dict with ``p`` and ``min_p``, a correlation
+    say) gets its ``p_adjusted`` and ``family`` only."""
     adjusted = holm([p.get("p") for p in pairs])
     # the smallest adjusted p each pair could get: Holm over the family's smallest p-values
     attainable = holm([p.get("min_p") if p.get("p") is not None else None for p in pairs])
@@ -273,7 +275,11 @@ def adjust_family(pairs: list[dict[str, Any]], what: str = "") -> list[dict[str,
         pair["min_p_adjusted"] = min_p
         pair["family"] = family_text(count, what)
         pair["family_size"] = count
-        reference = pair.get("median_b")
+        if "wins" not in pair:  # another test of the family (a correlation, say): p only
+            continue
+        # the value 1 % of which the pair must be able to see: b's median unless the pair
+        # names another ("resolution_reference"; None: a test of the sign only)
+        reference = pair.get("resolution_reference", pair.get("median_b"))
         pair["verdict"] = decide(
             pair.get("difference") if pair.get("test") is None else None,
             p_adjusted,
@@ -300,8 +306,13 @@ def _better(pair: dict[str, Any]) -> str:
     return "higher" if pair.get("higher_is_better") else "lower"
 
 
+def _replicates(pair: dict[str, Any]) -> str:
+    """What a paired pair's replicates are called: seeds, unless the pair says otherwise."""
+    return str(pair.get("replicates", "seeds"))
+
+
 def _unit(pair: dict[str, Any]) -> str:
-    return "seeds" if pair["wins"]["by_seed"] else "pairings of their runs"
+    return _replicates(pair) if pair["wins"]["by_seed"] else "pairings of their runs"
 
 
 def _head(pair: dict[str, Any]) -> str:
@@ -337,7 +348,7 @@ def _power(pair: dict[str, Any]) -> str:
     min_p, detectable = pair.get("min_p"), pair.get("detectable")
     least, count = pair.get("min_p_adjusted"), pair.get("family_size", 1)
     seeds = (
-        f"{pair['n']} seeds"
+        f"{pair['n']} {_replicates(pair)}"
         if pair["design"] == PAIRED
         else (f"{pair['n_a']} against {pair['n_b']} seeds")
     )
@@ -346,7 +357,7 @@ def _power(pair: dict[str, Any]) -> str:
     elif least is not None and least >= ALPHA:
         parts.append(f"{seeds} in {count} comparisons cannot give an adjusted p below {least:.3g}")
     if detectable is not None:
-        reference = pair.get("median_b")
+        reference = pair.get("resolution_reference", pair.get("median_b"))
         share = (
             f" ({100 * detectable / abs(reference):.2g} % of {pair['b']}'s median)"
             if isinstance(reference, int | float) and reference
@@ -363,12 +374,13 @@ def _tested_parts(pair: dict[str, Any]) -> list[str]:
     if pair["design"] == PAIRED:
         r = pair["paired"]
         left = f", {pair['left_out']} left out (a failed run)" if pair.get("left_out") else ""
-        parts = [f"{PAIRED} ({r['n']} seeds{left})"]
+        parts = [f"{pair.get('paired_label', PAIRED)} ({r['n']} {_replicates(pair)}{left})"]
         if ci:
             diff, low, high = shared_decimals(pair["difference"], ci["low"], ci["high"])
             parts.append(f"mean difference {diff} (95 % t-interval {low} to {high})")
         parts.append(f"{a} is {_better(pair)} in {won['wins']} of {won['of']} {_unit(pair)}")
-        parts.append(f"signed-rank p = {r['p']:.3g} ({adjusted}), sign test p = {r['sign_p']:.3g}")
+        sign = "n/a (no difference is non-zero)" if r["sign_p"] is None else f"{r['sign_p']:.3g}"
+        parts.append(f"signed-rank p = {r['p']:.3g} ({adjusted}), sign test p = {sign}")
     else:
         parts = [f"{UNPAIRED}: {pair['pairing']}"]
         if ci:
