@@ -14,10 +14,17 @@ optimiser, budget and seeds; only the genes differ:
 Each arm's run ends with roachevo's own validation; the study then re-scores every run's
 validated best and the standard leg on the *same* ``--heldout`` episodes (seeds from a stream no
 run draws from, ``derive_seed(HELDOUT_ROOT, VALIDATION, e)``), so every difference is paired by
-episode. It reports per seed and pooled the paired differences codesign - tips,
-tips+gait - tips and codesign - tips+gait of the held-out objective with their 95 %
-t-intervals ("within noise" when the interval holds 0), and each design's mean distance [m]
-and Eq. 3.2 / Eq. 3.3 on the held-out episodes.
+episode. It reports the paired differences codesign - tips, tips+gait - tips and
+codesign - tips+gait of the held-out objective per seed (over the episodes, 95 % t-interval,
+"within noise" when it holds 0), and over the seeds, the replicates of the study: the
+per-seed differences' mean, t-interval, exact signed-rank and sign tests and the smallest
+difference detectable at 80 % power (``roachevo.paired.paired_seeds``), the three comparisons
+one Holm family, each verdict from its adjusted p (``roachevo.paired.verdict``; a 1 %
+difference is 1 % of the standard leg's held-out objective). Episodes are never pooled across
+seeds: the seeds' designs meet the same episodes, so pooled episode pairs are not independent.
+Each design's mean distance [m] and Eq. 3.2 / Eq. 3.3 on the held-out episodes are reported
+too. ``--summary`` derives the over-seeds rows from the stored per-seed differences, so a
+result written before them (with a ``pooled`` entry, no longer shown) prints them too.
 
 Sensitivity: around the best co-designed design (lowest held-out mean), each continuous gene is
 set to 5 evenly spaced points of its normalised range (others fixed) and each categorical gene
@@ -53,6 +60,7 @@ import numpy as np  # noqa: E402
 
 from roachevo.design.genome import DesignSpace, design_from_tip  # noqa: E402
 from roachevo.design.record import Design  # noqa: E402
+from roachevo.paired import decide, holm, paired_seeds  # noqa: E402
 from roachevo.runs.runner import QuietDisplay, resume_run, start_run  # noqa: E402
 from roachevo.seeding import VALIDATION, derive_seed  # noqa: E402
 from roachevo.sim.evaluate import evaluate_design  # noqa: E402
@@ -261,13 +269,40 @@ def study(args: argparse.Namespace, runs: Path) -> dict[str, Any]:
 
 
 def _gain(a: dict[int, list[float]], b: dict[int, list[float]], seeds: int) -> dict[str, Any]:
-    """Paired ``a - b`` per seed and pooled over seeds' episodes."""
-    return {
-        "per_seed": {s: paired(a[s], b[s]) for s in range(seeds)},
-        "pooled": paired(
-            [v for s in range(seeds) for v in a[s]], [v for s in range(seeds) for v in b[s]]
-        ),
+    """Paired ``a - b`` per seed (over its episodes) and over the seeds (module docstring)."""
+    per_seed = {s: paired(a[s], b[s]) for s in range(seeds)}
+    return {"per_seed": per_seed, "over_seeds": over_seeds(per_seed)}
+
+
+def over_seeds(per_seed: dict[Any, dict[str, Any]]) -> dict[str, Any]:
+    """The seeds as replicates: ``paired_seeds`` of the per-seed mean differences (a seed
+    without a difference, every episode failed on a side, is left out)."""
+    ordered = sorted(per_seed.items(), key=lambda kv: int(kv[0]))
+    d = [g["difference"] for _, g in ordered if g["difference"] is not None]
+    return paired_seeds(d, [0.0] * len(d)).as_dict()
+
+
+SEED_FAMILY = "the study's three comparisons over seeds"
+
+
+def adjust_gains(results: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Each gain's over-seeds test (derived from ``per_seed`` when the result has none),
+    Holm-adjusted over the three comparisons, with its verdict; ``results`` is unchanged."""
+    reference = (results.get("standard") or {}).get("mean")
+    tests = {
+        name: dict(gain.get("over_seeds") or over_seeds(gain["per_seed"]))
+        for name, gain in results["gains"].items()
     }
+    adjusted = holm([t["p"] for t in tests.values()])
+    count = sum(a is not None for a in adjusted)
+    for t, p_adjusted in zip(tests.values(), adjusted, strict=True):
+        t["p_adjusted"] = p_adjusted
+        t["family"] = f"Holm over {count} ({SEED_FAMILY})"
+        t["verdict"] = decide(
+            t["mean"], p_adjusted, n=t["n"], min_p=t["min_p"], detectable=t["detectable"],
+            reference=reference,
+        )  # fmt: skip
+    return tests
 
 
 def _fmt(value: Any, digits: int = 4) -> str:
@@ -306,13 +341,21 @@ def summary_tables(results: dict[str, Any]) -> str:
     lines += ["", f"standard leg: {_ci(standard)} ({cells})", "",
               "| comparison | seed | difference [-] (95 % CI, paired by episode) | verdict |",
               "|---|---|---|---|"]  # fmt: skip
+    seeds = adjust_gains(results)
     for name, gain in results["gains"].items():
         for seed, g in gain["per_seed"].items():
             lines.append(f"| {name} | {seed} | {_ci(g)} | {g['verdict']} |")
-        pooled = gain["pooled"]
+    lines += ["", "| comparison | over the seeds | mean of the per-seed differences [-] (95 % "
+              "t-interval) | lower in | signed-rank p | sign test p | p, Holm | detectable at "
+              "80 % | verdict |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, t in seeds.items():
+        mean = {"difference": t["mean"], "ci": t["ci"]}
         lines.append(
-            f"| {name} | pooled ({pooled['n']} pairs) | {_ci(pooled)} | {pooled['verdict']} |"
+            f"| {name} | {t['n']} seeds | {_ci(mean)} | {t['negative']} of {t['n']} | "
+            f"{_fmt(t['p'], 3)} | {_fmt(t['sign_p'], 3)} | {_fmt(t['p_adjusted'], 3)} | "
+            f"{_fmt(t['detectable'], 3)} | {t['verdict']} |"
         )
+    lines.append(f"(p adjusted: {next(iter(seeds.values()))['family']})" if seeds else "")
     sens = results.get("sensitivity")
     if sens:
         lines += ["", "| gene | unit | best | held-out objective at each point [-] | range [-] |",

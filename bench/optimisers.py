@@ -388,14 +388,24 @@ def comparisons(groups: dict[str, list[dict[str, Any]]]) -> list[tuple[str, str,
     return pairs
 
 
+def _seed_test(a: dict[int, Any], b: dict[int, Any]) -> Any:
+    """``a - b`` paired by seed (runs of one seed share their start and held-out episodes)."""
+    from roachevo.paired import paired_seeds
+
+    seeds = sorted(k for k in set(a) & set(b) if a[k] is not None and b[k] is not None)
+    return paired_seeds([a[k] for k in seeds], [b[k] for k in seeds])
+
+
 def verdict_rows(results: dict[str, Any]) -> list[str]:
     """roachevo's best method (median validated objective) against CMA-ES and TPE, and
-    REINFORCE with ParEGO against NSGA-II and MOTPE (hypervolume, higher is better)."""
-    lines = [
-        "| scenario | comparison | measure | validated: difference of medians, verdict | "
-        "validated: paired by seed, mean [95 % CI] | search: difference of medians, verdict |",
-        "|---|---|---|---|---|---|",
-    ]
+    REINFORCE with ParEGO against NSGA-II and MOTPE (hypervolume, higher is better): the IQR
+    comparison, and the validated objectives paired by seed (mean per-seed difference,
+    t-interval, exact signed-rank p), the table's comparisons one Holm family, each verdict
+    from its adjusted p (``roachevo.paired.verdict``)."""
+    from roachevo.paired import holm
+    from roachevo.paired import verdict as seed_verdict
+
+    rows, tests = [], []
     for scenario in results.get("scenarios", []):
         groups = _by_label(results["runs"].get(scenario, []))
         for mine, theirs, front in comparisons(groups):
@@ -404,12 +414,29 @@ def verdict_rows(results: dict[str, Any]) -> list[str]:
             sa, sb = _values(groups, mine, search), _values(groups, theirs, search)
             own = not front and (mine, theirs) not in RESTARTS
             who = f"{mine} (roachevo's best)" if own else mine
-            lines.append(
-                f"| {scenario} | {who} vs {theirs} | "
-                f"{'hypervolume [-]' if front else 'objective'} | "
-                f"{_iqr_compare(a, b, not front)} | {_paired(a, b)} | "
-                f"{_iqr_compare(sa, sb, not front)} |"
-            )
+            rows.append(
+                (scenario, who, theirs, front, _iqr_compare(a, b, not front), _paired(a, b),
+                 _iqr_compare(sa, sb, not front), quartiles(list(b.values())))
+            )  # fmt: skip
+            tests.append(_seed_test(a, b))
+    adjusted = holm([t.p for t in tests])
+    lines = [
+        "| scenario | comparison | measure | validated: difference of medians, IQR verdict | "
+        "validated: paired by seed, mean [95 % CI] | signed-rank p (Holm over the table) | "
+        "paired verdict | search: difference of medians, IQR verdict |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for (scenario, who, theirs, front, iqr, paired, search, qb), t, p in zip(
+        rows, tests, adjusted, strict=True
+    ):
+        reference = qb[1] if qb is not None else None
+        word = seed_verdict(t, p, reference=reference, lower_is_better=not front)
+        word = {"better": "ahead", "worse": "behind"}.get(word, word)
+        test = "-" if t.p is None else f"{t.p:.3g} ({p:.3g})"
+        lines.append(
+            f"| {scenario} | {who} vs {theirs} | {'hypervolume [-]' if front else 'objective'} "
+            f"| {iqr} | {paired} | {test} | {word} | {search} |"
+        )
     return lines
 
 
@@ -439,7 +466,9 @@ def summary_tables(results: dict[str, Any]) -> str:
         for rows in fronts:
             lines += [*rows, ""] if rows else []
     lines += [
-        "Verdicts ('ahead' / 'behind' when the IQRs do not overlap, else 'within noise'):",
+        "Verdicts (IQR: 'ahead' / 'behind' when the IQRs do not overlap, else 'within noise'; "
+        "paired: by seed, the exact signed-rank p Holm-adjusted over the table's comparisons, "
+        "'too few seeds to tell' where it cannot reach 0.05 or see 1 %):",
         "",
         *verdict_rows(results),
     ]

@@ -249,16 +249,18 @@ def test_codesign_bench_pairs_every_arm_on_the_same_held_out_episodes(tmp_path, 
     assert "gait_frequency" in codesign["design"]
     for run in data["runs"]:
         assert run["evaluation_time_s"] > 0 and run["metrics"]["distance"] > 0
-    # the pooled difference is the mean of the per-episode differences of the two arms
-    g = data["gains"]["codesign - tips"]["pooled"]
-    assert g["n"] == 2 and set(data["gains"]) == {
+    # the replicate is the seed: the over-seeds test has one pair per seed, never an episode
+    g = data["gains"]["codesign - tips"]
+    assert "pooled" not in g and g["over_seeds"]["n"] == 1 and g["per_seed"]["0"]["n"] == 2
+    assert g["over_seeds"]["mean"] == pytest.approx(g["per_seed"]["0"]["difference"])
+    assert set(data["gains"]) == {
         "codesign - tips", "tips+gait - tips", "codesign - tips+gait"
     }  # fmt: skip
     rows = data["sensitivity"]["rows"]
     assert {r["gene"] for r in rows} >= {"gait.frequency", "front.leg_shape", "front.tip_mass"}
     dead = [r for r in rows if not r["active"]]
     assert dead and all(r["range"] == 0 for r in dead)  # genes without effect change nothing
-    assert "| codesign - tips | pooled (2 pairs) |" in out
+    assert "| codesign - tips | 1 seeds |" in out and "not tested |" in out
     reprinted = bench_here("codesign.py", "--summary", str(out_file))
     assert reprinted.strip() in out
 
@@ -457,24 +459,126 @@ def test_in_short_counts_every_final_design_and_verdict(monkeypatch) -> None:
     assert text.endswith("Reproduced: A holds. Not reproduced: C holds.")
 
 
+def test_codesign_gains_take_the_seed_as_the_replicate(monkeypatch) -> None:
+    """docs/data/codesign.json stores per-seed differences and a pooled row of 240 episode
+    pairs; the published comparison is over the 5 seeds (their per-seed differences)."""
+    import json
+
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    from codesign import adjust_gains
+
+    results = json.loads((ROOT / "docs" / "data" / "codesign.json").read_text())
+    tests = adjust_gains(results)
+    t = tests["codesign - tips+gait"]
+    d = [results["gains"]["codesign - tips+gait"]["per_seed"][s]["difference"] for s in "01234"]
+    assert t["n"] == 5 and t["mean"] == pytest.approx(sum(d) / 5)
+    # the pooled row said +0.0054 [+0.0004, +0.0105], 'slightly worse'; over seeds it is
+    assert t["ci"] == pytest.approx([-0.0090, 0.0198], abs=1e-4)
+    assert t["verdict"] == "too few seeds to tell"
+    gain = tests["codesign - tips"]  # every seed lower: p = 2 / 2^5, 3 x that after Holm
+    assert gain["negative"] == 5 and gain["p"] == pytest.approx(0.0625)
+    assert gain["p_adjusted"] == pytest.approx(0.1875)
+    assert gain["family"] == "Holm over 3 (the study's three comparisons over seeds)"
+
+
 def test_similar_results_need_a_ci_inside_the_margin(monkeypatch) -> None:
-    """The report's "Eq. 3.3 gives similar results" is an equivalence claim: a CI that only
-    contains 0 (too few seeds to see a difference) is inconclusive, not a reproduction."""
+    """The report's "Eq. 3.3 gives similar results" is an equivalence claim: an interval that
+    only contains 0 (too few seeds to see a difference) is too few seeds to tell, not a
+    reproduction; a difference beyond noise after Holm is not similar."""
     monkeypatch.syspath_prepend(str(ROOT / "bench"))
     from reproduction_claims import SIMILAR, eq33_similar
 
-    def verdict(low: float, high: float, same: bool = True, n: int = 5) -> str:
-        p = {"a": "a", "b": "b", "n_a": n, "n_b": n, "median_b": 0.4, "difference": 0.0}
-        p.update(ci={"low": low, "high": high}, within_noise=low <= 0 <= high, cliffs_delta=0.0)
+    def verdict(low: float, high: float, same: bool = True, n: int = 5, said: str = "") -> str:
+        p = {"a": "a", "b": "b", "n_a": n, "n_b": n, "n": n, "median_b": 0.4, "difference": 0.0,
+             "p": 0.3, "p_adjusted": 0.9, "design": "paired by seed", "detectable": 0.01,
+             "wins": {"wins": 3, "of": n}, "verdict": said or "too few seeds to tell"}  # fmt: skip
+        p.update(ci={"low": low, "high": high})
         eq = {"pair": p, "same_choices": same, "choices": {}}
         return eq33_similar({}, {"eq3_3": eq})[0]
 
     margin = SIMILAR * 0.4
     assert verdict(-0.9 * margin, 0.9 * margin) == "reproduced"
-    assert verdict(-3 * margin, 0.5 * margin).startswith("inconclusive (within noise")
-    assert verdict(0.1 * margin, 0.9 * margin) == "not reproduced"  # a difference beyond noise
+    # every seed lower (the interval clear of 0), yet inside the margin: similar within 1 %
+    assert verdict(-0.9 * margin, -0.1 * margin) == "reproduced"
+    assert verdict(-3 * margin, 0.5 * margin).startswith(
+        "too few seeds to tell (the interval is wider"
+    )
+    assert verdict(0.1 * margin, 0.9 * margin, said="worse") == "not reproduced"  # beyond noise
     assert verdict(-0.5 * margin, 0.5 * margin, same=False) == "not reproduced"  # other choices
     assert verdict(-0.5 * margin, 0.5 * margin, n=2).startswith("not testable yet")
+
+
+def test_the_pages_families_are_holm_adjusted_and_paired_by_seed(monkeypatch) -> None:
+    """Methods of one seed are compared paired by seed, the claims' tests are one Holm
+    family, and 5 seeds cannot make a method comparison better or worse."""
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    from reproduction_claims import (
+        CLAIMS_FAMILY,
+        adjust_page,
+        claim_tests,
+        cot_deviation_linear,
+        method_pairs,
+        rl_beats_hill_climbing,
+    )
+
+    from roachevo.paired import holm
+
+    seeds = [0, 1, 2, 3, 4]
+
+    def method(held: list[float], offset: float, cot: list[float]) -> dict:
+        designs = [
+            {
+                "primitive": "cube",
+                "height": 0.005 + offset,
+                "width": 0.02,
+                "mass": 0.001 + offset / 5,
+                "spring_constant": 0.1,
+                "joints": 0,
+            }
+        ] * 5
+        paired = [{"difference": h - 0.35, "ci": [h - 0.36, h - 0.34], "p": 0.001 * (i + 1),
+                   "pairs": 32, "verdict": "worse"} for i, h in enumerate(held)]  # fmt: skip
+        return {
+            "seeds": seeds, "search_objective": [v - 0.05 for v in held], "designs": designs,
+            "held_out": {"seeds": seeds, "objective": held, "paired": paired,
+                         "metrics": [{"cost_of_transport": c, "deviation": 0.1 + 0.01 * c}
+                                     for c in cot]},
+        }  # fmt: skip
+
+    base = [0.40, 0.42, 0.41, 0.43, 0.39]
+    scenarios = {}
+    for name in ("flat-straight", "hilly-straight", "flat-curved", "hilly-curved"):
+        size = 0.001 if name.startswith("hilly") else 0.0
+        methods = {
+            "reinforce": method([v - 0.01 for v in base], size, [7, 8, 9, 6, 7.5]),
+            "actor_critic": method([v - 0.012 for v in base], size, [7.2, 8.1, 8.9, 6.2, 7.7]),
+            "hill_climb": method(base, size, [7.1, 7.9, 9.1, 6.1, 7.4]),
+        }
+        scenarios[name] = {"methods": methods, "pairs": method_pairs(methods)}
+    numbers = {"scenarios": scenarios, "standard_design": {"height": 0.008, "mass": 0.002}}
+    numbers["claim_tests"] = claim_tests(numbers)
+    adjust_page(numbers)
+    held = [p for s in scenarios.values() for p in s["pairs"]["held_out"]]
+    assert all(p["design"] == "paired by seed" for p in held)
+    # every RL seed is lower than hill climbing's: the strongest 5 seeds can say, p = 0.0625
+    rl_hc = [p for p in held if p["b"] == "Hill-Climbing (Baseline)"]
+    assert all(p["p"] == pytest.approx(0.0625) for p in rl_hc)
+    members = held + list(numbers["claim_tests"].values())
+    assert numbers["families"]["claims"]["comparisons"] == len(members) == 12 + 4 + 4
+    assert [m["p_adjusted"] for m in members] == pytest.approx(holm([m["p"] for m in members]))
+    assert all(m["family"].endswith(f"({CLAIMS_FAMILY})") for m in members)
+    assert all(p["verdict"] == "too few seeds to tell" for p in rl_hc)
+    verdict, _, measured = rl_beats_hill_climbing(scenarios, numbers)
+    assert verdict == "too few seeds to tell"
+    assert "the mean per-seed difference favours it in 8 of 8" in measured
+    # the standard-leg tests are their own family of 4 x 3 x 5 = 60: 0.001 x 60 = 0.06
+    first = scenarios["flat-straight"]["methods"]["reinforce"]["held_out"]
+    assert first["paired"][0]["p_adjusted"] == pytest.approx(0.06)
+    assert first["paired"][0]["verdict"] == "within noise"
+    assert first["paired"][0]["verdict_unadjusted"] == "worse"
+    # CoT and deviation exactly linear in every scenario: r = 1, reproduced by the stated rule
+    linear, rule, _ = cot_deviation_linear(scenarios, numbers)
+    assert linear == "reproduced" and "r >= 0.5" in rule
 
 
 def test_finer_path_names_a_seed_whose_initial_design_has_no_path(monkeypatch) -> None:
