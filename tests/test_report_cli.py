@@ -176,7 +176,7 @@ def test_report_of_a_validated_run_has_its_validation(validated: Path, tmp_path:
     assert "## Validation" in text and "](validation.png)" in text
     header = (
         "| design | search objective | validated objective [95 % CI] | failed episodes | "
-        "difference to the standard [95 % CI] | p (paired t-test) | verdict |"
+        "difference to the standard [95 % CI] | p (paired t-test, raw / Holm) | verdict |"
     )
     assert header in text
     *searched, standard = validation["designs"]
@@ -186,7 +186,8 @@ def test_report_of_a_validated_run_has_its_validation(validated: Path, tmp_path:
         row = (
             f"| {label} | {entry['search_objective']:.4g} | {entry['objective']:.4g} "
             f"[{entry['ci'][0]:.4g}, {entry['ci'][1]:.4g}] | {entry['failures']}/4 | "
-            f"{vs['difference']:+.4g} [{vs['ci'][0]:.4g}, {vs['ci'][1]:.4g}] | {vs['p']:.2g} | "
+            f"{vs['difference']:+.4g} [{vs['ci'][0]:.4g}, {vs['ci'][1]:.4g}] | "
+            f"{vs['p']:.2g}/{vs['p_adjusted']:.2g} | "
             f"{vs['verdict']} |"
         )
         assert row in text

@@ -127,7 +127,7 @@ def test_the_validation_table_shows_raw_and_adjusted_p_and_still_reads_format_1(
     adjust_top_k(tests)
     text = _text(validation_table(_validation(tests, 2)))
     assert "p and verdicts Holm over the 2 designs compared with the standard leg" in text
-    assert "p, Holm" in text and "0.02" in text and "0.03" in text
+    assert "p/Holm" in text and "0.02" in text and "0.03" in text
     assert "Holm over the 2 designs compared with the standard leg: 0.02" in (
         validation_sentence(_validation(tests, 2))
     )

@@ -77,7 +77,7 @@ _VALIDATION_HEADERS = {
     "validated obj. [95 % CI]": "validated objective [95 % CI]",
     "failed": "failed episodes",
     "vs standard [95 % CI]": "difference to the standard [95 % CI]",
-    "p": "p (paired t-test)",
+    "p/Holm": "p (paired t-test, raw / Holm)",
 }
 
 

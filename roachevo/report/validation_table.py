@@ -53,7 +53,7 @@ def validation_table(validation: dict[str, Any]) -> Table:
     table.add_column("design")
     for name in ("search obj.", "validated obj. [95 % CI]", "failed"):
         table.add_column(name, justify="right")
-    for name in ("vs standard [95 % CI]", "p", "p, Holm", "verdict"):
+    for name in ("vs standard [95 % CI]", "p/Holm", "verdict"):
         table.add_column(name, justify="right")
     best = validation.get("best")
     for i, entry in enumerate(validation["designs"]):
@@ -67,8 +67,9 @@ def validation_table(validation: dict[str, Any]) -> Table:
             fmt(entry.get("objective")) + _ci(entry.get("ci")),
             f"{entry.get('failures', 0)}/{n}",
             ("-" if difference is None else f"{difference:+.4g}") + _ci(vs.get("ci")),
-            "-" if p is None else f"{p:.2g}",
-            "-" if adjusted is None else f"{adjusted:.2g}",
+            ("-" if p is None else f"{p:.2g}")
+            + "/"
+            + ("-" if adjusted is None else f"{adjusted:.2g}"),
             vs.get("verdict", "-") if vs else "reference",
         )
     return table
