@@ -232,9 +232,11 @@ def verdict(
     alpha: float = ALPHA,
     resolution: float = RESOLUTION,
     lower_is_better: bool = True,
+    replicates: str = "seeds",
 ) -> str:
     """``better`` / ``worse`` (a against b) after adjustment, else ``too few seeds to tell``
-    or ``within noise`` (see the module docstring); ``not tested`` below 2 pairs."""
+    (``replicates`` names what was paired: seeds, or a run's episodes) or ``within noise``
+    (see the module docstring); ``not tested`` below 2 pairs."""
     return decide(
         result.mean,
         adjusted_p,
@@ -245,6 +247,7 @@ def verdict(
         alpha=alpha,
         resolution=resolution,
         lower_is_better=lower_is_better,
+        replicates=replicates,
     )
 
 
@@ -259,6 +262,7 @@ def decide(
     alpha: float = ALPHA,
     resolution: float = RESOLUTION,
     lower_is_better: bool = True,
+    replicates: str = "seeds",
 ) -> str:
     """:func:`verdict`'s rule on plain numbers: ``difference`` is a minus b, ``n`` the
     replicates (the smaller side of an unpaired comparison), ``min_p`` the smallest p its test
@@ -268,10 +272,9 @@ def decide(
     if adjusted_p is not None and adjusted_p < alpha and difference != 0.0:
         a_lower = difference < 0.0
         return "better" if a_lower == lower_is_better else "worse"
+    too_few = f"too few {replicates} to tell"
     if min_p is not None and min_p >= alpha:
-        return "too few seeds to tell"
+        return too_few
     if reference is not None and detectable is not None:
-        return (
-            "too few seeds to tell" if detectable > resolution * abs(reference) else "within noise"
-        )
+        return too_few if detectable > resolution * abs(reference) else "within noise"
     return "within noise"

@@ -20,7 +20,7 @@ axis labels its cells ``1`` .. ``bins``. ``--pick cell:sphere,1`` names a cell b
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -43,19 +43,14 @@ class Evaluated(Protocol):
     @property
     def metrics(self) -> dict[str, float]: ...
 
+    @property
+    def generation(self) -> int: ...
 
-METRIC_UNITS = {
-    "deviation": "m",
-    "normalized_deviation": "-",
-    "cost_of_transport": "-",
-    "cross_track_error": "m",
-    "progress": "m",
-    "electrical_energy": "J",
-    "electrical_cot": "-",
-    "distance": "m",
-    "energy": "J",
-    "speed": "m/s",
-}
+    @property
+    def iteration(self) -> int: ...
+
+    @property
+    def candidate(self) -> int: ...
 
 
 @dataclass(frozen=True)
@@ -99,8 +94,11 @@ def _edges(space: DesignSpace, j: int, bins: int) -> tuple[float, ...]:
     return tuple(float(space.to_si(row)[j]) for row in grid)
 
 
-def axes_of(atlas: AtlasSpec, space: DesignSpace) -> tuple[Axis, ...]:
-    """The atlas's axes over ``space`` (the spec validator has checked every name)."""
+def axes_of(
+    atlas: AtlasSpec, space: DesignSpace, metric_units: Mapping[str, str] | None = None
+) -> tuple[Axis, ...]:
+    """The atlas's axes over ``space`` (the spec validator has checked every name); a metric
+    axis takes its unit from ``metric_units`` (``roachevo.sim.metrics.METRIC_UNITS``)."""
     genes = {g.name: g.categorical for g in space.genes}
     cont = [g.name for g in space.cont_genes]
     cats = [g.name for g in space.cat_genes]
@@ -115,7 +113,8 @@ def axes_of(atlas: AtlasSpec, space: DesignSpace) -> tuple[Axis, ...]:
         labels = tuple(str(i + 1) for i in range(bins if isinstance(bins, int) else bins.count))
         if isinstance(bins, MetricBins):
             edges = tuple(float(v) for v in np.linspace(bins.min, bins.max, bins.count + 1))
-            out.append(Axis(name, "metric", labels, edges, METRIC_UNITS.get(name, "")))
+            unit = (metric_units or {}).get(name, "")
+            out.append(Axis(name, "metric", labels, edges, unit))
             continue
         full, _ = resolve_gene(name, genes)
         assert full is not None
@@ -171,7 +170,7 @@ class Elite:
 
     cell: tuple[int, ...]
     key: str
-    row: Any  # the evaluation (an Evaluated)
+    row: Evaluated
     evaluations: int  # search evaluations placed in the cell, failed ones included
     failures: int
 
@@ -202,3 +201,33 @@ def elites(axes: Sequence[Axis], space: DesignSpace, rows: Iterable[Evaluated]) 
 def n_cells(axes: Sequence[Axis]) -> int:
     """The number of cells of the grid."""
     return math.prod(a.bins for a in axes)
+
+
+def search_record(axes: Sequence[Axis], found: Sequence[Elite]) -> dict[str, Any]:
+    """The atlas of the search alone (``"validated": false``): its axes and every elite with
+    where it was evaluated; the best cell is the lowest search objective. The start of
+    ``atlas.json`` (``roachevo.evolve.atlas_validation``) and of ``show``'s unfinished atlas."""
+    cells = [
+        {
+            "key": e.key,
+            "cell": list(e.cell),
+            "labels": [axis.labels[i] for axis, i in zip(axes, e.cell, strict=True)],
+            "design": e.row.design,
+            "search_objective": e.row.objective,
+            "search_metrics": e.row.metrics,
+            "generation": e.row.generation,
+            "iteration": e.row.iteration,
+            "candidate": e.row.candidate,
+            "evaluations": e.evaluations,
+            "failures": e.failures,
+        }
+        for e in found
+    ]
+    best = min(found, key=lambda e: e.row.objective).key if found else None
+    return {
+        "axes": [a.to_dict() for a in axes],
+        "cells_total": n_cells(axes),
+        "cells": cells,
+        "validated": False,
+        "best": best,
+    }

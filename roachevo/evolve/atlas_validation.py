@@ -28,10 +28,10 @@ from collections.abc import Sequence
 from typing import Any
 
 from roachevo.backends.base import Backend
-from roachevo.design.atlas import Axis, Elite, n_cells
+from roachevo.design.atlas import Axis, Elite, search_record
 from roachevo.design.record import Design
 from roachevo.evolve.candidates import Candidate
-from roachevo.evolve.validation import validate, validation_seeds
+from roachevo.evolve.validation import validate
 from roachevo.paired import PairedSeeds, holm, paired_seeds, verdict
 from roachevo.spec.model import Spec
 
@@ -54,7 +54,7 @@ def _family(
         if test is None:
             out.append(None)
             continue
-        words = verdict(test, p_adj, reference).replace("seeds", "episodes")
+        words = verdict(test, p_adj, reference, replicates="episodes")
         out.append(
             {
                 **test.as_dict(),
@@ -67,23 +67,6 @@ def _family(
     return out
 
 
-def _cell(elite: Elite, axes: Sequence[Axis]) -> dict[str, Any]:
-    row = elite.row
-    return {
-        "key": elite.key,
-        "cell": list(elite.cell),
-        "labels": [axis.labels[i] for axis, i in zip(axes, elite.cell, strict=True)],
-        "design": row.design,
-        "search_objective": row.objective,
-        "search_metrics": row.metrics,
-        "generation": row.generation,
-        "iteration": row.iteration,
-        "candidate": row.candidate,
-        "evaluations": elite.evaluations,
-        "failures": elite.failures,
-    }
-
-
 def atlas_record(
     spec: Spec,
     axes: Sequence[Axis],
@@ -93,15 +76,8 @@ def atlas_record(
 ) -> dict[str, Any]:
     """The atlas of a run: its axes, every filled cell's elite and (with a ``backend`` and
     ``atlas.validate_elites``) each elite's held-out validation and comparisons."""
-    cells = [_cell(e, axes) for e in found]
-    out: dict[str, Any] = {
-        "format_version": FORMAT_VERSION,
-        "axes": [a.to_dict() for a in axes],
-        "cells_total": n_cells(axes),
-        "cells": cells,
-        "validated": False,
-        "best": min(cells, key=lambda c: c["search_objective"])["key"] if cells else None,
-    }
+    out: dict[str, Any] = {"format_version": FORMAT_VERSION, **search_record(axes, found)}
+    cells = out["cells"]
     n = spec.validation.episodes if episodes is None else episodes
     atlas = spec.atlas
     if backend is None or not cells or n == 0 or (atlas is not None and not atlas.validate_elites):
@@ -138,9 +114,3 @@ def atlas_record(
         evaluated_episodes=result["evaluated_episodes"],
     )
     return out
-
-
-def atlas_episodes(spec: Spec, cells: int, episodes: int | None = None) -> int:
-    """Held-out episodes an atlas validation of ``cells`` elites runs (the standard included)."""
-    n = spec.validation.episodes if episodes is None else episodes
-    return len(validation_seeds(spec, n)) * (cells + 1) if n else 0

@@ -49,9 +49,7 @@ def atlas_overlay(groups: Sequence[Group]) -> tuple[list[tuple[str, dict[str, An
             if atlas is None:
                 continue
             label = group.label if len(group.runs) == 1 else f"{group.label}: {run.name}"
-            axes = [(a["name"], a["labels"]) for a in atlas["axes"]]
-            first = [(a["name"], a["labels"]) for a in found[0][1]["axes"]] if found else axes
-            if axes == first:
+            if not found or atlas["axes"] == found[0][1]["axes"]:
                 found.append((label, atlas))
             else:
                 skipped.append(label)

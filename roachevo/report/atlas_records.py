@@ -16,9 +16,10 @@ from typing import Any
 
 from rich.table import Table
 
-from roachevo.design.atlas import axes_of, elites, n_cells
+from roachevo.design.atlas import axes_of, elites, search_record
 from roachevo.design.genome import DesignSpace
 from roachevo.report.errors import ReportError
+from roachevo.sim.metrics import METRIC_UNITS
 from roachevo.store import Database, EvaluationRow, RunDir
 
 CELL_PREFIX = "cell:"
@@ -36,31 +37,8 @@ def _search_atlas(run: RunDir, db: Database) -> dict[str, Any] | None:
     if spec.atlas is None:
         return None
     space = DesignSpace.of(spec)
-    axes = axes_of(spec.atlas, space)
-    found = elites(axes, space, db.evaluations(role="search"))
-    cells = [
-        {
-            "key": e.key,
-            "cell": list(e.cell),
-            "labels": [a.labels[i] for a, i in zip(axes, e.cell, strict=True)],
-            "design": e.row.design,
-            "search_objective": e.row.objective,
-            "generation": e.row.generation,
-            "iteration": e.row.iteration,
-            "candidate": e.row.candidate,
-            "evaluations": e.evaluations,
-            "failures": e.failures,
-        }
-        for e in found
-    ]
-    best = min(cells, key=lambda c: c["search_objective"])["key"] if cells else None
-    return {
-        "axes": [a.to_dict() for a in axes],
-        "cells_total": n_cells(axes),
-        "cells": cells,
-        "validated": False,
-        "best": best,
-    }
+    axes = axes_of(spec.atlas, space, METRIC_UNITS)
+    return search_record(axes, elites(axes, space, db.evaluations(role="search")))
 
 
 def atlas_summary(run: RunDir, db: Database) -> dict[str, Any] | None:

@@ -23,7 +23,7 @@ from roachevo.design.gene_table import REPORT_GENES, display_genes, gene_row, ge
 from roachevo.design.record import Design
 from roachevo.optim.pareto import dominated_by
 from roachevo.report import atlas_figures, figures, front_figures
-from roachevo.report.atlas_records import atlas_sentence, atlas_summary, atlas_table
+from roachevo.report.atlas_records import atlas_sentence, atlas_table
 from roachevo.report.errors import ReportError
 from roachevo.report.summary import run_best_row, run_summary
 from roachevo.report.tables import METRIC_ROWS, fmt
@@ -122,7 +122,11 @@ def _front_figures(
 
 
 def _figures(
-    run: RunDir, out: Path, formats: Sequence[str], validation: dict[str, Any] | None
+    run: RunDir,
+    out: Path,
+    formats: Sequence[str],
+    validation: dict[str, Any] | None,
+    atlas: dict[str, Any] | None,
 ) -> tuple[dict[str, list[Path]], figures.TradeoffRecords, FrontRecords | None]:
     spec = run.loaded_spec().spec
     scenario = Scenario.from_spec(spec)
@@ -131,7 +135,6 @@ def _figures(
         rows = db.evaluations()
         fronts = db.fronts()
         best = run_best_row(run, db)
-        atlas = atlas_summary(run, db)
     if not generations:
         raise StoreError(f"{run.path}: no finished generation yet; nothing to report")
     made: dict[str, list[Path]] = {}
@@ -184,8 +187,8 @@ def build_report(
         raise StoreError(f"{target}: exists and is not a directory")
     target.mkdir(parents=True, exist_ok=True)
     validation = run.load_validation()
-    made, tradeoff, front = _figures(run, target, formats, validation)
     summary = run_summary(run)
+    made, tradeoff, front = _figures(run, target, formats, validation, summary.get("atlas"))
     text = _markdown(summary, made, tradeoff, validation, front)
     path = target / "report.md"
     path.write_text(text, encoding="utf-8")

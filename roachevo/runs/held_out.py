@@ -16,6 +16,7 @@ from roachevo.design.genome import DesignSpace
 from roachevo.evolve.candidates import distinct_best, front_candidates
 from roachevo.evolve.events import EventBus, ValidationStarted
 from roachevo.evolve.validation import validate, validation_seeds
+from roachevo.sim.metrics import METRIC_UNITS
 from roachevo.spec.model import Spec
 from roachevo.spec.search import ParetoObjective
 from roachevo.store import Database, RunDir
@@ -70,7 +71,7 @@ def run_atlas(
 
     assert spec.atlas is not None
     space = DesignSpace.of(spec)
-    axes = axes_of(spec.atlas, space)
+    axes = axes_of(spec.atlas, space, METRIC_UNITS)
     found = elites(axes, space, db.evaluations(role="search"))
     n = spec.validation.episodes if episodes is None else episodes
     if bus is not None and backend is not None and found and n and spec.atlas.validate_elites:
