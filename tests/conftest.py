@@ -62,6 +62,7 @@ SHARED_SETUP = {
     "test_render_export",
     "test_report_cli",
     "test_study",
+    "test_atlas",
 }
 """Modules whose module-scoped fixtures make runs (3-14 s each; the Ray module starts a
 cluster): under ``pytest -n`` (pytest-xdist, ``--dist loadgroup`` in pyproject.toml) each

@@ -232,6 +232,9 @@ LATER = (
     "scipy.special",
     "optuna",
     "cma",
+    "ribs.archives",  # map_elites (atlas runs): numba, scikit-learn, pandas, 7-10 s
+    "ribs.emitters",
+    "ribs.schedulers",
 )
 
 

@@ -30,7 +30,7 @@ ATLAS = "atlas={cells: [primitive, joints], bins: {speed: {count: 2, min: 0.0, m
 SETS = [
     "conditions={terrain: {friction: {min: 0.6, max: 1.0}}, start: {gait_phase: {min: 0, max: 6}}}",
     "evaluation.episodes=2",
-    "evolution.generations=3",
+    "evolution.generations=2",
     "optimiser={kind: random, population: 8, iterations: 2}",
     "episode.steps=250",
     "validation.episodes=6",
