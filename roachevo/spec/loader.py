@@ -58,6 +58,8 @@ HASH_NEUTRAL: tuple[tuple[str | None, str, Any], ...] = (
     ("constraints", "min_speed", 0.0),
     (None, "contact", {"timeconst": 0.004, "dampratio": 1.0, "condim": 3}),
     (None, "atlas", None),
+    ("validation", "racing", False),
+    ("optimiser", "noise_handling", False),
 )
 
 

@@ -72,6 +72,14 @@ class HillClimbOptions(_Budget):
     step_size: Annotated[float, Field(gt=0, le=1)] = Field(
         0.1, description="Std of the neighbour perturbation, in normalised units [-]."
     )
+    noise_handling: bool = Field(
+        False,
+        description=(
+            "Re-score the incumbent on every iteration's common episodes, beside its "
+            "neighbours, instead of carrying its first (possibly lucky) value forward "
+            "(off = the report's hill climbing)."
+        ),
+    )
 
 
 class GeneticOptions(_Budget):
@@ -105,6 +113,13 @@ class CmaesOptions(_Budget):
     )
     sigma0: Annotated[float, Field(gt=0, le=1)] = Field(
         0.2, description="Initial step size, in normalised units [-]."
+    )
+    noise_handling: bool = Field(
+        False,
+        description=(
+            "pycma's uncertainty handling (cma.NoiseHandler, Hansen et al. 2009): re-evaluate "
+            "some designs on fresh episodes and raise the step size when the ranking is noise."
+        ),
     )
 
 
@@ -323,6 +338,14 @@ class ValidationSpec(SpecModel):
     )
     top_k: Annotated[int, Field(ge=1, le=1000)] = Field(
         5, description="Distinct best designs of the search validated beside the standard leg."
+    )
+    racing: bool = Field(
+        False,
+        description=(
+            "Validate in rounds of paired episodes and stop a design once its comparisons "
+            "with the standard leg and the best are decided (a group-sequential test); never "
+            "more than `episodes`. Off: every design gets all `episodes` (docs/method.md)."
+        ),
     )
 
 
