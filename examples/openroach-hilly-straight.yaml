@@ -3,12 +3,14 @@
 # two DC gearmotors (Pololu 298:1 LP 6V, one per side through its linkage, a PID on PWM every
 # 0.1 s), jointed legs that keep their length (joint_placement: split), and a payload of up to
 # its own 0.2 kg, on hills. The objective is a front of what a designer pays for, the
-# battery's energy per metre (electrical cost of transport), against bobbing (Eq. 3.1
-# deviation); speed is a requirement, not a trade: a design slower than min_speed is refused,
-# which closes the exploit of walking slowly (Eq. 3.2 and the report's weights reward it).
+# battery's energy per metre [J/m], against bobbing (Eq. 3.1 deviation). Not the electrical
+# cost of transport: dividing by the robot's own mass credits heavy tips (a search under it ends
+# at the tip-mass bound, docs/openroach.md). Speed is a requirement, not a trade: a design
+# slower than min_speed is refused, which closes the exploit of walking slowly (Eq. 3.2 and the
+# report's weights reward it).
 version: 1
 name: openroach-hilly-straight
-description: "OpenRoACH drivetrain, hilly terrain, straight path, electrical CoT vs deviation front"
+description: "OpenRoACH drivetrain, hilly terrain, straight path, energy per metre vs deviation front"
 seed: 0
 robot:
   gait_frequency: 0.6                           # commanded leg revolutions per second [Hz]
@@ -39,10 +41,10 @@ constraints:
   min_speed: 0.06                               # [m/s]: the standard leg walks about 0.09
 objective:
   kind: pareto
-  metrics: [electrical_cot, deviation]
-  # about twice the standard leg's metrics on 8 varied episodes (2.20, 0.629); set here because
-  # the standard leg flips on one of the fixed reference episodes that would resolve it
-  reference: {electrical_cot: 4.4, deviation: 1.26}
+  metrics: [electrical_per_metre, deviation]
+  # twice the standard leg's metrics on 8 varied episodes (7.00 J/m, 0.629 m; `roachevo
+  # evaluate ... --design standard --episodes 8`), stated so every run and arm shares it
+  reference: {electrical_per_metre: 14.0, deviation: 1.26}
 optimiser:
   kind: nsga2
   population: 16

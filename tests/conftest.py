@@ -145,7 +145,7 @@ def run_rows(run_dir: Path) -> list[tuple]:
         return db.dump_rows()
 
 
-ADDED_METRICS = ("speed", "electrical_energy", "electrical_cot")
+ADDED_METRICS = ("speed", "electrical_energy", "electrical_cot", "electrical_per_metre")
 """Metrics added in issue [2/4] without moving any other number: rows of older runs lack them."""
 
 

@@ -33,6 +33,7 @@ def test_json_has_the_documented_shape() -> None:
         "speed",
         "electrical_energy",
         "electrical_cot",
+        "electrical_per_metre",
     }
     assert data["feasible"] is True and data["design"]["primitive"] == "cylinder"
     expected = 0.025 * data["metrics"]["cost_of_transport"] + 1.0 * data["metrics"]["deviation"]

@@ -305,6 +305,8 @@ def test_electrical_energy_is_mujocos_current_times_voltage(coupling: str) -> No
     assert metrics.energy >= positive_work  # Eq. 3.2 counts |work|
     ecot = metrics.electrical_energy / (walker.total_mass * 9.81 * metrics.distance)
     assert metrics.electrical_cot == pytest.approx(ecot, rel=1e-12)
+    per_metre = metrics.electrical_energy / metrics.distance  # independent of the mass
+    assert metrics.electrical_per_metre == pytest.approx(per_metre, rel=1e-12)
     assert metrics.speed == pytest.approx(metrics.distance / (sc.steps * sc.control_timestep))
 
 

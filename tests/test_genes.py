@@ -146,6 +146,37 @@ def _numbers(design: Design) -> list[float]:
     return [v for v in design.to_dict().values() if isinstance(v, float)]
 
 
+GAIT_ONLY = """
+version: 1
+name: gait
+terrain: {kind: flat}
+path: {kind: straight, length: 0.5}
+design_space:
+  gait: {frequency: {min: 2.0, max: 5.0}}
+"""
+
+
+def test_gait_genes_join_the_reports_tip_genes_unless_groups_says_otherwise() -> None:
+    # gait alone used to drop the report's six tip genes silently (a study's tips+gait arm
+    # searched the gait only); `groups: {}` now says "no leg pair" explicitly
+    space = DesignSpace.of(_spec(GAIT_ONLY))
+    assert [g.name for g in space.genes] == [
+        "front.tip_height",
+        "front.tip_width",
+        "front.tip_mass",
+        "front.spring_constant",
+        "gait.frequency",
+        "front.primitive",
+        "front.joints",
+    ]
+    rng = np.random.default_rng(1)
+    designs = [space.decode(space.sample(rng)) for _ in range(20)]
+    assert len({d.height for d in designs}) == 20 and len({d.gait_frequency for d in designs}) == 20
+    alone = DesignSpace.of(_spec(GAIT_ONLY + "  groups: {}\n"))
+    assert [g.name for g in alone.genes] == ["gait.frequency"]
+    assert {alone.decode(alone.sample(rng)).height for _ in range(5)} == {0.008}
+
+
 def test_a_gene_without_effect_is_dash_and_ignored_when_comparing() -> None:
     space = DesignSpace.of(_spec())
     rigid = Design("cylinder", 0.01, 0.008, 0.005, 0.1, 0, spoke_length=0.03)

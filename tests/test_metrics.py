@@ -455,6 +455,7 @@ def test_episode_metrics_dict_equality_and_trajectory() -> None:
         "speed",
         "electrical_energy",
         "electrical_cot",
+        "electrical_per_metre",
     ]
     assert set(METRIC_NAMES) <= set(m.as_dict())
     assert all(isinstance(v, float) for v in m.as_dict().values())

@@ -26,6 +26,7 @@ SOURCES = {
     "speed": "d / (T dt)",
     "electrical_energy": "Eq. E3",
     "electrical_cot": "E_el / (m g d)",
+    "electrical_per_metre": "E_el / d",
 }
 
 

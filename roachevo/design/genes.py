@@ -2,14 +2,15 @@
 
 One :class:`Gene` per searched quantity, built from the spec's ``design_space``
 (:func:`genes_of`): the report's six front-tip genes by default, or the declared
-``groups.<group>.<gene>`` and ``gait.<gene>`` entries (catalogue:
+``groups.<group>.<gene>`` entries, plus any declared ``gait.<gene>`` entries (catalogue:
 :mod:`roachevo.spec.gene_catalog`). The genome (:mod:`roachevo.design.genome`), the tables,
 ``compare``'s ranges, the gene plots and export all read this list, so a new gene needs no
 code outside the catalogue, the spec model and the walker.
 
 Order: every continuous gene, then every categorical one; within each, groups front, middle,
 rear, then gait, and the catalogue's order inside a group. The report's space is therefore
-``[height, width, mass, spring_constant] + [primitive, joints]``, as before genes were declared.
+``[height, width, mass, spring_constant] + [primitive, joints]``, as before genes were declared,
+and with gait genes ``[height, width, mass, spring_constant, gait...] + [primitive, joints]``.
 
 A gene can have no effect in a design (:meth:`Gene.active`): the spring constant of a rigid
 tip, a sphere's width, the spoke length of a C-leg, a spoke's arc genes. Tables show such a
@@ -141,10 +142,11 @@ def _declared(
 
 def genes_of(space: DesignSpaceSpec) -> tuple[Gene, ...]:
     """The genes of a spec's ``design_space``, in genome order."""
-    if not space.declared:
-        return _legacy_genes(space)
     cont: list[Gene] = []
     cat: list[Gene] = []
+    if not space.declared:
+        for gene in _legacy_genes(space):
+            (cat if gene.categorical else cont).append(gene)
     sections: list[tuple[str, LegGenes | GaitGenes | None, tuple[GeneInfo, ...]]] = [
         (g, getattr(space.groups, g) if space.groups else None, LEG_GENES)
         for g in ("front", "middle", "rear")
@@ -161,7 +163,7 @@ def genes_of(space: DesignSpaceSpec) -> tuple[Gene, ...]:
 def redesigned_groups(space: DesignSpaceSpec) -> tuple[str, ...]:
     """The leg pairs a design space redesigns (the report's: the front pair only)."""
     if space.groups is None:
-        return () if space.gait is not None else ("front",)
+        return ("front",)
     return tuple(g for g in ("front", "middle", "rear") if getattr(space.groups, g) is not None)
 
 

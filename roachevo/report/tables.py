@@ -20,6 +20,7 @@ METRIC_ROWS = (
     ("speed", "Speed (distance / episode time)", "m/s"),
     ("electrical_energy", "Electrical energy, Eq. E3", "J"),
     ("electrical_cot", "Electrical cost of transport", "-"),
+    ("electrical_per_metre", "Electrical energy per metre", "J/m"),
 )
 
 

@@ -10,17 +10,22 @@ the motor driving hip ``i`` (0 on a hip no motor drives)::
     dc_motor  P_k dt = sum_i max(v_{i,t(k)} F_{i,k} / (N K eta), 0) dt                  (E2) [J]
     electrical_energy = sum_k P_k dt + P_standby T dt_c                                 (E3) [J]
     electrical_cot    = electrical_energy / (m g d_eff)                                      [-]
+    electrical_per_metre = electrical_energy / d_eff                                   [J/m]
     speed             = d / (T dt_c)                                                      [m/s]
 
 (E1) is an ideal, lossless motor: it pays for the positive mechanical work of each hip and gets
 nothing back for negative work. (E2) is ``max(v i, 0)`` of each DC motor, ``v`` the PWM duty
 times the supply voltage and ``i`` the real winding current: MuJoCo's ``dcmotor`` with
-resistance ``R / eta`` gives the output torque ``F = N K i_mj`` with ``i_mj = eta i``, so
-``i = F / (N K eta)`` (see :mod:`roachevo.sim.drivetrain`); a regenerating motor (``v i < 0``)
-is not credited. ``T dt_c`` is the episode's duration (``T`` control steps of ``dt_c``),
-``P_standby`` the electronics' constant draw [W], ``d`` and ``d_eff`` Eq. 3.2's distance and its
-floor. Sums run over the joints left to right, then the substeps in time order, then the
-control steps in time order, in both implementations (bitwise equal results).
+resistance ``R / eta`` gives the output torque ``F = N K i_mj`` with ``i_mj = eta i``, so ``i =
+F / (N K eta)`` (see :mod:`roachevo.sim.drivetrain`); a regenerating motor (``v i < 0``) is not
+credited. ``T dt_c`` is the episode's duration (``T`` control steps of ``dt_c``), ``P_standby``
+the electronics' constant draw [W], ``d`` and ``d_eff`` Eq. 3.2's distance and its floor, ``m``
+the robot's whole mass (payload and the design's tips included). Normalising by ``m`` credits a
+design for its own mass: an optimiser lowers ``electrical_cot`` by making the tips heavier
+(measured in docs/openroach.md), so ``electrical_per_metre``, the battery energy one metre costs
+at the episode's payload, is the figure to optimise. Sums run over the joints left to right,
+then the substeps in time order, then the control steps in time order, in both implementations
+(bitwise equal results).
 """
 
 from __future__ import annotations

@@ -32,6 +32,7 @@ Metrics (lower is better for every metric in :data:`METRIC_NAMES`)::
     speed                = d / (T dt_c)                                               [m/s]
     electrical_energy    = (E1) servo / (E2) dc_motor terms + P_standby T dt_c     (E3) [J]
     electrical_cot       = electrical_energy / (m * g * d_eff)                          [-]
+    electrical_per_metre = electrical_energy / d_eff                               [J/m]
 
 (``dt_c`` the control step [s]; the drivetrain's :class:`~roachevo.sim.energy.PowerModel`
 says which electrical formula, its scale and the standby power; the default is the servo's
@@ -89,6 +90,7 @@ METRIC_NAMES: tuple[str, ...] = (
     "progress",
     "electrical_energy",
     "electrical_cot",
+    "electrical_per_metre",
 )
 """Metrics an :func:`objective` may weight; lower is better for each (``speed`` is higher-better
 and reported only: ``progress``, ``-d``, ranks the same at a fixed episode length)."""
@@ -105,6 +107,7 @@ METRIC_UNITS: dict[str, str] = {
     "speed": "m/s",
     "electrical_energy": "J",
     "electrical_cot": "-",
+    "electrical_per_metre": "J/m",
 }
 
 THESIS_OBJECTIVE_TERMS: tuple[tuple[str, float], ...] = (
@@ -158,6 +161,7 @@ class EpisodeMetrics:
     speed: float  # d / episode duration [m/s]
     electrical_energy: float  # Eq. E3 [J]
     electrical_cot: float  # electrical_energy / (m g d_eff) [-]
+    electrical_per_metre: float  # electrical_energy / d_eff [J/m]
     trajectory: FloatArray = field(compare=False, repr=False)  # (T+1, 3) x, y, z [m]
 
     def __post_init__(self) -> None:
@@ -215,6 +219,7 @@ def _scalars(
         "speed": speed,
         "electrical_energy": electrical,
         "electrical_cot": electrical / (total_mass * GRAVITY * d_eff),
+        "electrical_per_metre": electrical / d_eff,
     }
 
 

@@ -111,14 +111,11 @@ class AtlasSpec(SpecModel):
 def declared_genes(space: DesignSpace) -> dict[str, bool]:
     """Every gene of ``space`` by full name (``front.tip_mass``), True for a categorical one,
     in genome order (continuous genes, then categorical ones)."""
+    found: list[tuple[str, bool]] = []
     if not space.declared:
         cont = ["tip_height", "tip_width", "tip_mass", "spring_constant"]
-        return {
-            **{f"front.{n}": False for n in cont},
-            "front.primitive": True,
-            "front.joints": True,
-        }
-    found: list[tuple[str, bool]] = []
+        found = [(f"front.{n}", False) for n in cont]
+        found += [("front.primitive", True), ("front.joints", True)]
     for group in ("front", "middle", "rear"):
         genes = getattr(space.groups, group) if space.groups is not None else None
         for info in LEG_GENES if genes is not None else ():

@@ -26,6 +26,7 @@ METRICS = (
     "progress",
     "electrical_energy",
     "electrical_cot",
+    "electrical_per_metre",
 )
 Metric = Literal[
     "deviation",
@@ -35,6 +36,7 @@ Metric = Literal[
     "progress",
     "electrical_energy",
     "electrical_cot",
+    "electrical_per_metre",
 ]
 
 
@@ -59,8 +61,10 @@ def _range(lo: float, hi: float) -> PositiveRange:
 class DesignSpace(SpecModel):
     """The genes searched and where the search starts.
 
-    Either the report's front-tip space (``tip_height`` ... ``joints``, the default), or the
-    declared genes of ``groups`` (leg pairs) and ``gait``; not both.
+    The leg genes are either the report's front-tip space (``tip_height`` ... ``joints``, the
+    default) or the declared genes of ``groups`` (leg pairs); not both. Declared ``gait``
+    genes are added to either: without ``groups`` they join the report's tip genes (gait
+    alone: ``groups: {}``, no leg pair redesigned).
     """
 
     tip_height: PositiveRange = Field(
@@ -92,7 +96,11 @@ class DesignSpace(SpecModel):
         ),
     )
     gait: GaitGenes | None = Field(
-        None, description="Declared gait genes (frequency, duty factor, ...); null = none."
+        None,
+        description=(
+            "Declared gait genes (frequency, duty factor, ...), added to the leg genes (the "
+            "tip fields above, or groups); null = none."
+        ),
     )
     initial: InitialDesign = Field(
         "random",
@@ -124,8 +132,9 @@ class DesignSpace(SpecModel):
 
     @property
     def declared(self) -> bool:
-        """Whether the genes come from ``groups`` / ``gait`` rather than the tip fields."""
-        return self.groups is not None or self.gait is not None
+        """Whether the leg genes come from ``groups`` rather than the report's tip fields
+        (``gait`` genes are added in both cases)."""
+        return self.groups is not None
 
 
 class Constraints(SpecModel):
