@@ -30,9 +30,12 @@ SEED_SCHEME = 2
 the seed) and start-pose noise (spawn key 1); under common random numbers
 (``evaluation.common_conditions``) every candidate of an iteration uses candidate 0's seeds
 ``(EVALUATION, g, i, 0, e)``, and the standard and initial designs those of iteration 0;
-without them the seeds are scheme 1's. Validation episodes use ``(VALIDATION, e)``.
-The streams added since (REFERENCE, SCALARISATION) draw nothing that existed before them, so
-they leave scheme 2's numbers as they were."""
+without them the seeds are scheme 1's; a slot the optimiser marks fresh (a re-evaluation,
+``Optimiser.fresh_slots``; never slot 0) keeps scheme 1's ``(EVALUATION, g, i, c, e)`` under
+common random numbers too, episodes no other design of the run meets. Validation episodes use
+``(VALIDATION, e)``.
+The streams added since (REFERENCE, SCALARISATION, fresh slots) draw nothing that existed
+before them, so they leave scheme 2's numbers as they were."""
 
 
 def derive_seed(root: int, *path: int) -> int:

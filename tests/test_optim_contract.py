@@ -23,14 +23,25 @@ TARGET = np.array([0.7, 0.3, 0.8, 0.6])
 TARGET_CAT = (2, 1)
 CANDIDATE = Genome(np.array([0.2, 0.8, 0.2, 0.1]), (0, 0))
 KINDS = sorted(registered())
+VARIANTS = {
+    "hill_climb+noise": ("hill_climb", {"noise_handling": True}),
+    "cmaes+noise": ("cmaes", {"noise_handling": True}),
+}
+"""Option variants that change what an optimiser asks or learns: each passes the suite too."""
+CASES = KINDS + list(VARIANTS)
 MODELS = get_args(get_args(run_spec.Optimiser)[0])
 SPEC_KINDS = {get_args(m.model_fields["kind"].annotation)[0] for m in MODELS}
 ADAPTER: TypeAdapter[Any] = TypeAdapter(run_spec.Optimiser)
 
 
-def space_of(kind: str) -> SearchSpace:
+def kind_of(case: str) -> str:
+    """The optimiser kind of a case: a kind, or a name of VARIANTS."""
+    return VARIANTS[case][0] if case in VARIANTS else case
+
+
+def space_of(case: str) -> SearchSpace:
     """The test space; a multi-objective optimiser gets two objectives."""
-    return SearchSpace(4, (3, 3), 2) if registered()[kind].multi_objective else SPACE
+    return SearchSpace(4, (3, 3), 2) if registered()[kind_of(case)].multi_objective else SPACE
 
 
 def tell(opt: Optimiser, genomes: list[Genome], values: list[float]) -> None:
@@ -44,11 +55,11 @@ def tell(opt: Optimiser, genomes: list[Genome], values: list[float]) -> None:
     opt.tell(genomes, values, list(zip(values, second, strict=True)))
 
 
-def options(kind: str, population: int = 6, iterations: int = 3) -> Any:
-    """The spec's options of ``kind``: defaults except the budget."""
-    return ADAPTER.validate_python(
-        {"kind": kind, "population": population, "iterations": iterations}
-    )
+def options(case: str, population: int = 6, iterations: int = 3) -> Any:
+    """The spec's options of a case: defaults (or the variant's) except the budget."""
+    kind, extra = VARIANTS.get(case, (case, {}))
+    budget = {"population": population, "iterations": iterations}
+    return ADAPTER.validate_python({"kind": kind, **extra, **budget})
 
 
 def objective(genome: Genome) -> float:
@@ -92,9 +103,9 @@ class Driver:
             self.log.append([genome.to_list(), value])
 
 
-def play(kind: str, seed: int, generations: int = 2, **budget: int) -> list[Any]:
-    opts = options(kind, **budget)
-    opt, driver = create(space_of(kind), opts, seed), Driver()
+def play(case: str, seed: int, generations: int = 2, **budget: int) -> list[Any]:
+    opts = options(case, **budget)
+    opt, driver = create(space_of(case), opts, seed), Driver()
     for call in calls(generations, opts.iterations):
         driver.step(opt, call)
     return driver.log
@@ -118,9 +129,9 @@ def test_every_spec_kind_is_registered() -> None:
         assert type(create(space_of(kind), options(kind), 0)).kind == kind
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_ask_returns_population_valid_genomes(kind: str) -> None:
-    opt = create(space_of(kind), options(kind, population=7), 0)
+@pytest.mark.parametrize("case", CASES)
+def test_ask_returns_population_valid_genomes(case: str) -> None:
+    opt = create(space_of(case), options(case, population=7), 0)
     opt.start(CANDIDATE)
     for _ in range(3):
         genomes = opt.ask()
@@ -135,9 +146,9 @@ def test_ask_returns_population_valid_genomes(kind: str) -> None:
     assert value == objective(genome)
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_misuse_raises(kind: str) -> None:
-    opt = create(space_of(kind), options(kind), 0)
+@pytest.mark.parametrize("case", CASES)
+def test_misuse_raises(case: str) -> None:
+    opt = create(space_of(case), options(case), 0)
     opt.start(CANDIDATE)
     genomes = opt.ask()
     with pytest.raises(RuntimeError):
@@ -150,53 +161,69 @@ def test_misuse_raises(kind: str) -> None:
     with pytest.raises(ValueError):
         tell(opt, genomes, [1.0])
     with pytest.raises(RuntimeError):
-        create(space_of(kind), options(kind), 0).ask()  # before start()
+        create(space_of(case), options(case), 0).ask()  # before start()
     if opt.multi_objective:
         with pytest.raises(ValueError, match="needs vectors"):
             opt.tell(genomes, [1.0] * len(genomes))
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_same_seed_same_run_and_different_seeds_differ(kind: str) -> None:
-    first = play(kind, seed=3)
-    assert play(kind, seed=3) == first
-    assert play(kind, seed=4) != first
+@pytest.mark.parametrize("case", CASES)
+def test_fresh_slots_follow_the_state(case: str) -> None:
+    """Only a re-evaluating optimiser marks slots fresh, and a restored one marks the same."""
+    opt = create(space_of(case), options(case), 0)
+    opt.start(CANDIDATE)
+    with pytest.raises(RuntimeError):
+        opt.fresh_slots()  # no pending ask
+    genomes = opt.ask()
+    fresh = opt.fresh_slots()
+    assert bool(fresh) == (case == "cmaes+noise")
+    restored = create(space_of(case), options(case), 99)
+    restored.load_state_dict(opt.state_dict())
+    assert restored.fresh_slots() == fresh
+    tell(restored, genomes, [objective(g) for g in genomes])
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_same_seed_same_run_and_different_seeds_differ(case: str) -> None:
+    first = play(case, seed=3)
+    assert play(case, seed=3) == first
+    assert play(case, seed=4) != first
 
 
 CUTS = {"after a tell": 3, "between ask and tell": 4, "before start": 7, "mid generation 2": 10}
 
 
 @functools.cache
-def uninterrupted(kind: str) -> list[Any]:
+def uninterrupted(case: str) -> list[Any]:
     """The log of the round-trip schedule run without a cut (shared by every cut's test)."""
-    opts = options(kind)
+    opts = options(case)
     reference = Driver(failing)
-    opt = create(space_of(kind), opts, 5)
+    opt = create(space_of(case), opts, 5)
     for call in calls(2, opts.iterations):
         reference.step(opt, call)
     return reference.log
 
 
 @pytest.mark.parametrize("cut", CUTS.values(), ids=list(CUTS))
-@pytest.mark.parametrize("kind", KINDS)
-def test_state_round_trip_through_a_file(kind: str, cut: int, tmp_path: Path) -> None:
-    opts = options(kind)
+@pytest.mark.parametrize("case", CASES)
+def test_state_round_trip_through_a_file(case: str, cut: int, tmp_path: Path) -> None:
+    opts = options(case)
     schedule = list(calls(2, opts.iterations))
     resumed = Driver(failing)
-    opt = create(space_of(kind), opts, 5)
+    opt = create(space_of(case), opts, 5)
     for call in schedule[:cut]:
         resumed.step(opt, call)
     torch.save(opt.state_dict(), tmp_path / "state.pt")
-    opt = create(space_of(kind), opts, 99)  # another seed: everything must come from the state
+    opt = create(space_of(case), opts, 99)  # another seed: everything must come from the state
     opt.load_state_dict(torch.load(tmp_path / "state.pt", weights_only=True))
     for call in schedule[cut:]:
         resumed.step(opt, call)
-    assert resumed.log == uninterrupted(kind)
+    assert resumed.log == uninterrupted(case)
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_failed_evaluations_rank_last(kind: str) -> None:
-    opt = create(space_of(kind), options(kind, population=6), 1)
+@pytest.mark.parametrize("case", CASES)
+def test_failed_evaluations_rank_last(case: str) -> None:
+    opt = create(space_of(case), options(case, population=6), 1)
     opt.start(CANDIDATE)
     genomes = opt.ask()
     tell(opt, genomes, [math.inf] * len(genomes))  # all failed: still a valid state
@@ -217,11 +244,11 @@ model-based asks after its 10 random startup trials (its median best is 0.09 whe
 own best is 0.36)."""
 
 
-def best_after(kind: str, seed: int) -> tuple[float, list[float]]:
+def best_after(case: str, seed: int) -> tuple[float, list[float]]:
     """Algorithm 2, 3 generations of 4 x 8 evaluations (or SHORTER's); the best value and
     every value."""
-    generations, iterations = SHORTER.get(kind, (3, 4))
-    opt = create(space_of(kind), options(kind, population=8, iterations=iterations), seed)
+    generations, iterations = SHORTER.get(case, (3, 4))
+    opt = create(space_of(case), options(case, population=8, iterations=iterations), seed)
     values: list[float] = []
     candidate = CANDIDATE
     for _ in range(generations):
@@ -235,32 +262,32 @@ def best_after(kind: str, seed: int) -> tuple[float, list[float]]:
     return best, values
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_improves_on_a_synthetic_objective(kind: str) -> None:
-    results = [best_after(kind, seed) for seed in range(3)]
-    if kind == "random":  # the floor: it only has to run
+@pytest.mark.parametrize("case", CASES)
+def test_improves_on_a_synthetic_objective(case: str) -> None:
+    results = [best_after(case, seed) for seed in range(3)]
+    if case == "random":  # the floor: it only has to run
         assert all(math.isfinite(best) for best, _ in results)
         return
     random_median = float(np.median(best_after("random", 0)[1]))
     best = float(np.median([b for b, _ in results]))
     start = objective(CANDIDATE)
-    assert best < 0.4 * start, f"{kind}: {best:.3f} vs candidate {start:.3f}"
-    assert best < 0.75 * random_median, f"{kind}: {best:.3f} vs random {random_median:.3f}"
+    assert best < 0.4 * start, f"{case}: {best:.3f} vs candidate {start:.3f}"
+    assert best < 0.75 * random_median, f"{case}: {best:.3f} vs random {random_median:.3f}"
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_no_global_random_state_is_used(kind: str) -> None:
+@pytest.mark.parametrize("case", CASES)
+def test_no_global_random_state_is_used(case: str) -> None:
     np.random.seed(0)
     torch.manual_seed(0)
     numpy_state, torch_state = np.random.get_state()[1].copy(), torch.get_rng_state()
-    play(kind, seed=2)
+    play(case, seed=2)
     assert np.array_equal(np.random.get_state()[1], numpy_state)
     assert torch.equal(torch.get_rng_state(), torch_state)
 
 
-@pytest.mark.parametrize("kind", ["hill_climb", "genetic"])
-def test_elitist_methods_never_end_worse_than_the_candidate(kind: str) -> None:
-    opt = create(space_of(kind), options(kind), 0)
+@pytest.mark.parametrize("case", ["hill_climb", "hill_climb+noise", "genetic"])
+def test_elitist_methods_never_end_worse_than_the_candidate(case: str) -> None:
+    opt = create(space_of(case), options(case), 0)
     candidate = Genome(TARGET + 0.01, TARGET_CAT)  # nearly optimal: neighbours are worse
     opt.start(candidate)
     for _ in range(3):

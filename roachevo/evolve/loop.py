@@ -10,7 +10,11 @@ g uses ``derive_seed(run_seed, EVALUATION, g, i, c, e)``; the standard design us
 index ``iterations`` and the initial design ``iterations + 1``. Under common random numbers
 (``spec.common_conditions``, on by default when conditions vary) every candidate of an
 iteration meets candidate 0's seeds, and the standard and initial designs those of iteration 0,
-so every comparison the optimiser makes within an iteration is paired. Mutation draws come from
+so every comparison the optimiser makes within an iteration is paired. A slot the optimiser
+marks fresh (:meth:`~roachevo.optim.base.Optimiser.fresh_slots`: a re-evaluation, CMA-ES's
+noise handling) keeps its own ``(EVALUATION, g, i, c, e)`` under common random numbers too:
+slot 0 is never fresh, so those episodes are disjoint from the iteration's shared ones, and no
+other design of the run meets them. Mutation draws come from
 ``rng_for(run_seed, MUTATION, g)`` and the optimiser from ``derive_seed(run_seed, OPTIMISER)``.
 So a run is a pure function of its spec, whatever the backend, and resuming from a snapshot
 taken after generation g continues exactly as the uninterrupted run.
@@ -146,7 +150,8 @@ class Evolution:
         references: dict[str, Evaluation] = {}
         for i in range(self.spec.optimiser.iterations):
             genomes = self.optimiser.ask()
-            results = self._evaluate_iteration(g, i, genomes, references)
+            fresh = self.optimiser.fresh_slots()
+            results = self._evaluate_iteration(g, i, genomes, references, fresh)
             values = self._tell(g, genomes, results)
             told += zip(genomes, results, values, strict=True)
             pairs = enumerate(zip(genomes, results, strict=True))
@@ -197,11 +202,17 @@ class Evolution:
         return tuple(v + extra for v in normalised(self.pareto, result.metrics))
 
     def _evaluate_iteration(
-        self, g: int, i: int, genomes: list[Genome], references: dict[str, Evaluation]
+        self,
+        g: int,
+        i: int,
+        genomes: list[Genome],
+        references: dict[str, Evaluation],
+        fresh: tuple[int, ...] = (),
     ) -> list[Evaluation]:
-        """The asked designs, plus (first iteration) the standard and, in generation 0, initial."""
+        """The asked designs (``fresh`` slots on their own episodes), plus (first iteration)
+        the standard and, in generation 0, the initial design."""
         designs = [self.space.decode(x) for x in genomes]
-        seeds = [self._seeds(g, i, c) for c in range(len(designs))]
+        seeds = [self._seeds(g, i, c, own=c in fresh) for c in range(len(designs))]
         extra: list[tuple[str, Any, list[int]]] = []
         if i == 0:
             iters = self.spec.optimiser.iterations
@@ -219,9 +230,9 @@ class Evolution:
             self.bus.emit(EvaluationsDone(g, -1, role, (None,), (result,)))
         return search
 
-    def _seeds(self, g: int, i: int, c: int) -> list[int]:
+    def _seeds(self, g: int, i: int, c: int, own: bool = False) -> list[int]:
         root = self.spec.seed
-        if self.spec.common_conditions:
+        if self.spec.common_conditions and not own:
             c = 0
         return [
             derive_seed(root, EVALUATION, g, i, c, e) for e in range(self.spec.evaluation.episodes)

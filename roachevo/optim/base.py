@@ -8,6 +8,7 @@ Call order, once per generation of the outer loop (Algorithm 2 of the report)::
     opt.start(candidate)              # centre the search on the generation's candidate
     for _ in range(options.iterations):
         genomes = opt.ask()           # exactly options.population genomes
+        fresh = opt.fresh_slots()     # slots scored on episodes of their own (usually none)
         opt.tell(genomes, objectives) # the same genomes, one objective each (math.inf = failed)
     best, value = opt.best()          # best genome told since start()
 
@@ -19,6 +20,14 @@ Fronts: with ``SearchSpace.n_objectives = k > 1`` the loop also passes ``vectors
 ``math.inf`` = failed). An optimiser with ``multi_objective = True`` learns from the vectors
 (:meth:`Optimiser._tell_front`); every other one from the scalar ``objectives`` alone (the loop
 scalarises the vectors for it). ``best()`` always ranks by the scalar objectives.
+
+Fresh episodes (noise-aware search): after each ``ask()`` the loop calls ``fresh_slots()``,
+the slots of that ask (never slot 0) whose genomes must be scored on episodes of their own,
+disjoint from the episodes the iteration's other slots share under common random numbers; an
+optimiser re-evaluates a genome there to measure how much its score owes to its episodes
+(CMA-ES's ``noise_handling``). Default: none, and every slot is scored as before. The answer
+must follow from the optimiser's state (so a restored optimiser gives the same one) and never
+changes what ``population`` counts: every slot, fresh or not, is one evaluation.
 
 ``state_dict()`` may be called between any two calls; ``load_state_dict(opt.state_dict())`` on
 a freshly constructed optimiser with the same arguments must make it continue exactly as the
@@ -94,6 +103,16 @@ class Optimiser(ABC):
         self._pending = genomes
         return genomes
 
+    def fresh_slots(self) -> tuple[int, ...]:
+        """The slots of the pending ask to score on fresh episodes of their own (ascending,
+        each in ``1 .. population - 1``); empty unless the optimiser re-evaluates."""
+        if self._pending is None:
+            raise RuntimeError("fresh_slots() without a pending ask()")
+        slots = tuple(int(c) for c in self._fresh_slots())
+        if list(slots) != sorted(set(slots)) or any(not 0 < c < self.population for c in slots):
+            raise AssertionError(f"{self.kind} marked fresh slots {slots} of {self.population}")
+        return slots
+
     def tell(
         self,
         genomes: Sequence[Genome],
@@ -167,6 +186,10 @@ class Optimiser(ABC):
 
     @abstractmethod
     def _tell(self, genomes: list[Genome], objectives: list[float]) -> None: ...
+
+    def _fresh_slots(self) -> tuple[int, ...]:
+        """The fresh slots of the pending ask (:meth:`fresh_slots`); none by default."""
+        return ()
 
     def _tell_front(self, genomes: list[Genome], vectors: list[tuple[float, ...]]) -> None:
         """The algorithm's update from objective vectors (``multi_objective`` optimisers)."""

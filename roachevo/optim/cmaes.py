@@ -6,11 +6,38 @@ centre of the index's cell) and decoded by ``floor(x * size)`` clipped to ``size
 ``BoundTransform`` keeps every asked x inside [0, 1], so asked genomes need no reflection.
 
 Per generation (one :meth:`start`) a fresh ES is centred on the candidate with step size
-``sigma0`` and ``popsize = population`` (cma needs at least 3; mirrored sampling is off).
-cma draws its normal samples through the ``randn`` option from a numpy generator of our own,
-seeded from ``self.rng`` at :meth:`start`, so nothing touches numpy's global RNG. Failed
-evaluations are told as the worst finite value plus ``max(1, worst - best)``; an all-failed
-batch is told as a flat fitness (zeros).
+``sigma0`` and ``popsize = population`` (less the re-evaluations below; cma needs at least 3;
+mirrored sampling is off). cma draws its normal samples through the ``randn`` option from a
+numpy generator of our own, seeded from ``self.rng`` at :meth:`start`, so nothing touches
+numpy's global RNG. Failed evaluations are told as the worst finite value plus
+``max(1, worst - best)``; an all-failed batch is told as a flat fitness (zeros).
+
+``noise_handling: true``: pycma's uncertainty handling, ``cma.NoiseHandler`` (Hansen,
+Niederberger, Guzzella & Koumoutsakos 2009, "A method for handling uncertainty in evolutionary
+optimization with an application to feedback control of combustion", IEEE TEC 13(1)). Of
+``population`` slots the ES samples ``lam = population - r``, and the last
+``r = 2 + population // 20`` slots re-evaluate its first ``r`` samples (pycma's default
+``2 + popsize / 20``, without its random fraction). The loop scores those slots on episodes of
+their own (:meth:`~roachevo.optim.base.Optimiser.fresh_slots`), disjoint from the episodes the
+other slots share: under common random numbers the same design on the same episodes would
+score the same. At tell the ES learns from the ``lam`` first scores, as in ``cma.fmin``; then
+the handler's own ``__call__`` measures the rank changes between first scores and
+re-evaluations (``update_measure``) and returns its step-size factor (``treat``:
+``alphasigma`` when the ranking is noise, else 1), which multiplies ``sigma``. Two of the
+handler's choices are pinned, because the loop, not the optimiser, runs the simulator:
+
+- which samples: pycma's ``indices`` takes the first ``ceil(r/2)`` and the best of the rest,
+  which needs the batch's first scores before the batch that re-evaluates them is asked, and
+  it draws the fractional count from numpy's global RNG. Here it returns the first ``r``
+  samples (i.i.d. draws, so an unbiased choice), and the handler's ``func`` hands it the
+  re-evaluations the loop measured;
+- how much: ``maxevals = 1`` and ``epsilon = 0``: a re-evaluation is one evaluation of the
+  identical genome (over the spec's ``evaluation.episodes`` fresh episodes), and the handler's
+  second remedy, more evaluations per design, stays off: noise is treated through ``sigma``.
+
+A flat batch (all values equal, as an all-failed one is told) measures nothing and leaves
+``sigma`` alone. ``population`` must leave ``lam >= 3`` (at least 5 at the default ``r``);
+pycma warns that rank-change measurement is likely to fail for ``popsize <= 5``.
 
 The state dict does not pickle the ES: it holds the generation's seed, x0 and the history of
 asked solutions and told values, and :meth:`load_state_dict` rebuilds the ES by *replaying*
@@ -19,15 +46,37 @@ them (cheap in this small dimension), checking that every replayed ask is identi
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
 from roachevo.design.genome import Genome, reflect
 from roachevo.optim.base import Optimiser, SearchSpace, penalise_failures, register
+from roachevo.spec.errors import SpecError, SpecProblem
 
 MIN_POPULATION = 3
+
+
+def reevaluations(population: int) -> int:
+    """Slots a noise-handling CMA-ES re-evaluates per iteration: pycma's ``2 + popsize / 20``
+    default, without its random fraction."""
+    return 2 + population // 20
+
+
+@functools.cache
+def _handler_class() -> type:
+    """``cma.NoiseHandler`` whose re-evaluated samples are the first ``lam_reeval`` of the batch
+    (chosen when the batch is asked), not drawn from numpy's global RNG."""
+    import cma
+
+    class FirstSamplesNoiseHandler(cma.NoiseHandler):
+        def indices(self, fit: Any) -> np.ndarray:
+            return np.arange(int(self.lam_reeval))
+
+    return FirstSamplesNoiseHandler
 
 
 def relax(genome: Genome, space: SearchSpace) -> list[float]:
@@ -56,6 +105,15 @@ class Cmaes(Optimiser):
         super().__init__(space, options, seed)
         if self.population < MIN_POPULATION:
             raise ValueError(f"cmaes needs population >= {MIN_POPULATION}, not {self.population}")
+        self.reevals = reevaluations(self.population) if options.noise_handling else 0
+        self.lam = self.population - self.reevals  # the ES's own samples per ask
+        if self.lam < MIN_POPULATION:
+            message = (
+                f"cmaes with noise_handling re-evaluates {self.reevals} designs per iteration: "
+                f"population must be at least {MIN_POPULATION + self.reevals}"
+            )
+            raise SpecError("spec", [SpecProblem("optimiser.population", message)])
+        self.handler: Any = None
         self.x0: list[float] | None = None
         self.es_seed = 0
         self.asked: list[list[list[float]]] = []  # every ask's solutions since start()
@@ -67,7 +125,7 @@ class Cmaes(Optimiser):
     def _build(self) -> None:
         self.sampler = np.random.default_rng(self.es_seed)
         opts = {
-            "popsize": self.population,
+            "popsize": self.lam,
             "bounds": [0.0, 1.0],
             "randn": lambda lam, n: self.sampler.standard_normal((lam, n)),
             "seed": math.nan,  # never seed (or use) numpy's global RNG
@@ -79,6 +137,9 @@ class Cmaes(Optimiser):
         import cma  # imported here: it costs ~1.5 s (scipy.stats) and only CMA-ES needs it
 
         self.es = cma.CMAEvolutionStrategy(self.x0, self.options.sigma0, opts)
+        if self.reevals:
+            n = len(self.x0 or ())
+            self.handler = _handler_class()(n, 1, reevals=self.reevals, epsilon=0.0)
 
     def _start(self, candidate: Genome) -> None:
         self.x0 = relax(candidate, self.space)
@@ -95,13 +156,27 @@ class Cmaes(Optimiser):
             raise RuntimeError("ask() before start()")
         solutions = self._ask_es()
         self.asked.append([x.tolist() for x in solutions])
-        return [unrelax(x, self.space) for x in solutions]
+        genomes = [unrelax(x, self.space) for x in solutions]
+        return genomes + genomes[: self.reevals]  # the re-evaluations, in fresh_slots()
+
+    def _fresh_slots(self) -> tuple[int, ...]:
+        return tuple(range(self.lam, self.population))
 
     def _tell(self, genomes: list[Genome], objectives: list[float]) -> None:
         penalised = penalise_failures(objectives)
         values = [0.0] * len(objectives) if penalised is None else penalised.tolist()
-        self.es.tell(self.last, values)
+        self._update(self.last, values)
         self.told.append(values)
+
+    def _update(self, solutions: list[np.ndarray], values: list[float]) -> None:
+        """Tell the ES the samples' first values; with noise handling, scale ``sigma`` by the
+        handler's verdict on the re-evaluations (``cma.fmin``'s order: tell, then measure)."""
+        first, again = values[: self.lam], values[self.lam :]
+        self.es.tell(solutions, first)
+        if self.handler is None or len(set(values)) == 1:
+            return
+        measured: Iterator[float] = iter(again)  # in the handler's order: samples 0 .. r-1
+        self.es.sigma *= self.handler(solutions, first, lambda _x: next(measured))
 
     def _state(self) -> dict[str, Any]:
         return {
@@ -131,4 +206,4 @@ class Cmaes(Optimiser):
             if not np.array_equal(np.array(solutions), np.array(recorded)):
                 raise RuntimeError(f"cmaes replay diverged at ask {i}")
             if i < len(self.told):
-                self.es.tell(solutions, self.told[i])
+                self._update(solutions, self.told[i])

@@ -9,6 +9,22 @@ A neighbour is a Gaussian step of std ``step_size`` on every continuous gene (re
 [0, 1]) and, for each categorical gene with probability 1 / (number of genes), a redraw among
 its *other* choices: on average one gene of the design changes category per neighbour at most.
 Failed evaluations (``inf``) compare worse than any finite objective.
+
+``noise_handling: true`` (issue 26): the current point's value is one episode set's luck
+carried forward, and a neighbour must beat that luck to be accepted. With noise handling every
+ask (not only the first) puts the current point in slot 0 beside ``population - 1``
+neighbours, and each tell first replaces the current value by its fresh score on this
+iteration's episodes; the move rule then compares the neighbours with that fresh score, a
+paired comparison under common random numbers (every slot of an iteration meets the same
+episodes, ``roachevo.evolve.loop``). The incumbent's value thus tracks its score on the latest
+episodes instead of the best it ever drew; a generation costs one evaluation per iteration of
+the incumbent, out of the same ``population``. Off, the climber is the report's, unchanged.
+
+``best()`` keeps the base bookkeeping either way: the lowest value told since ``start`` (with
+noise handling possibly a lucky re-score of the incumbent, or a neighbour's lucky first
+score). The loop ranks a generation's designs by their told values alike, and held-out
+validation re-scores the finalists on fresh episodes, so no second notion of "best" is made
+here.
 """
 
 from __future__ import annotations
@@ -46,10 +62,12 @@ class HillClimb(Optimiser):
     def _ask(self) -> list[Genome]:
         if self.current is None:
             raise RuntimeError("ask() before start()")
-        head = [self.current] if self.first else []
+        head = [self.current] if self.first or self.options.noise_handling else []
         return head + [self._neighbour(self.current) for _ in range(self.population - len(head))]
 
     def _tell(self, genomes: list[Genome], objectives: list[float]) -> None:
+        if self.options.noise_handling:  # slot 0 is the current point, re-scored
+            self.value = float(objectives[0])
         self.first = False
         i = int(np.argmin(objectives))  # inf (failed) ranks last
         if objectives[i] < self.value:
