@@ -302,6 +302,17 @@ def standard_design() -> dict[str, Any]:
     return design_from_tip(spec.robot.standard_tip).to_dict()
 
 
+def atlas_section(old: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The atlas study's claim tests (``bench/atlas.py``, from ``docs/data/atlas.json`` when it
+    exists, else the page's previous section), which answer the shape, joint and spring
+    claims (``bench/reproduction_atlas.py``)."""
+    path = ROOT / "docs" / "data" / "atlas.json"
+    if not path.is_file():
+        return old
+    atlas = json.loads(path.read_text())
+    return {"study": atlas["study"], "claims": atlas["claims"]}
+
+
 def restate(numbers: dict[str, Any]) -> dict[str, Any]:
     """Every statistic and verdict of the page from its measured numbers, by this version's
     rules (the one path of a study's page and of ``--from-json``): the methods' pairs, paired
@@ -316,6 +327,9 @@ def restate(numbers: dict[str, Any]) -> dict[str, Any]:
     if eq and robust.get(EQ33) and robust.get("flat-straight-actor_critic"):
         eq["pair"] = eq33_pair(robust[EQ33], robust["flat-straight-actor_critic"])
     numbers.setdefault("standard_design", standard_design())
+    atlas = atlas_section(numbers.get("atlas"))
+    if atlas is not None:
+        numbers["atlas"] = atlas
     numbers["claim_tests"] = claim_tests(numbers)
     adjust_page(numbers)
     numbers["claims"] = claims(numbers)

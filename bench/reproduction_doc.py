@@ -332,6 +332,12 @@ def families_text(numbers: dict[str, Any]) -> str:
         "ones, no claim rests on them) and the final designs against the standard leg "
         f"({standard['comparisons']} paired t-tests over 32 held-out episodes each)."
     )
+    if numbers.get("atlas"):
+        text += (
+            " The shape, joint and spring claims are answered by the atlas study "
+            "([atlas.md](atlas.md)): one number per run (a seed of a scenario), an exact "
+            "signed-rank test per leg model, Holm over the atlas's own 10 claim tests."
+        )
     if tested:
         n = min(p["n"] for p in tested)
         least = min(p["min_p_adjusted"] for p in tested)
@@ -395,7 +401,13 @@ def in_short(numbers: dict[str, Any]) -> str:
     tally = "; ".join(f"{len(v)} {k}" for k, v in sorted(kinds.items()))
     named = " ".join(
         f"{k.capitalize()}: {'; '.join(kinds[k])}."
-        for k in ("reproduced", "not reproduced", "too few seeds to tell", "inconclusive")
+        for k in (
+            "reproduced",
+            *sorted(k for k in kinds if k.startswith("reproduced with")),
+            "not reproduced",
+            "too few seeds to tell",
+            "inconclusive",
+        )
         if kinds.get(k)
     )
     family = (numbers.get("families") or {}).get("standard")

@@ -622,3 +622,83 @@ def test_physics_robustness_compares_each_variant_with_the_base_model(tmp_path, 
     assert " of 3 | " in told["base"]  # flat-straight's first final of each method
     again = bench_here("physics_robustness.py", "--from", str(data))  # no simulation
     assert [line for line in again.splitlines() if line.startswith("| ")] == lines
+
+
+def _atlas_numbers(seeds: int = 6) -> dict:
+    """A synthetic atlas study with known truth: spheres cost +0.01 over cubes and cylinders
+    in every run, one joint +0.03 (extend) or +0.0 with noise (split), hilly springs 2x stiffer,
+    cylinders denser than spheres."""
+    import numpy as np
+
+    rng = np.random.default_rng(7)
+    groups = {}
+    for scenario in ("flat-straight", "flat-curved", "hilly-straight", "hilly-curved"):
+        for legs in ("extend", "split"):
+            runs = {}
+            for seed in range(seeds):
+                base = 0.35 + 0.01 * seed
+                cells = {}
+                for shape, cost in (("cube", 0.0), ("cylinder", 0.0), ("sphere", 0.01)):
+                    for joints in (0, 1):
+                        extra = (0.03 if legs == "extend" else 0.0) * joints
+                        spring = 0.2 * (2.0 if scenario.startswith("hilly") else 1.0)
+                        cells[f"{shape},{joints}"] = {
+                            "objective": base + cost + extra + rng.normal(0, 0.001),
+                            "failures": 0,
+                            "design": {
+                                "height": 0.008,
+                                "width": 0.008,
+                                "mass": 0.004 if shape == "cylinder" else 0.001,
+                                "spring_constant": spring * (1 + rng.normal(0, 0.01)),
+                            },
+                        }
+                standard = {"objective": base + 0.001, "failures": 0, "design": {}}
+                runs[str(seed)] = {"standard": standard, "cells": cells, "episodes": 32}
+            groups[f"{scenario}/{legs}"] = {"scenario": scenario, "legs": legs, "runs": runs}
+    study = {"file": "examples/study-atlas.yaml", "runs": 8 * seeds, "finished": 8 * seeds}
+    return {"format": "roachevo-atlas-study/1", "study": study, "groups": groups}
+
+
+def test_the_atlas_study_answers_the_shape_joint_and_spring_claims(monkeypatch, tmp_path) -> None:
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    import atlas
+    import reproduction_atlas
+
+    numbers = atlas.restate(_atlas_numbers())
+    claims = numbers["claims"]
+    for legs in ("extend", "split"):
+        # every run has spheres 0.01 worse: the opposite of the report's claim, 24 of 24 runs
+        t = claims["sphere_vs_cube"][legs]
+        assert t["n"] == 24 and t["mean"] == pytest.approx(0.01, abs=1e-3)
+        assert t["p_adjusted"] < 0.05 and t["verdict"] == "opposite"
+        assert claims["cylinder_density"][legs]["verdict"] == "reproduced"
+        springs = claims["springs_hills"][legs]  # log10(2) = 0.301, hilly minus flat
+        assert springs["n"] == 12 and springs["mean"] == pytest.approx(0.301, abs=0.02)
+        assert springs["verdict"] == "reproduced"
+    assert claims["one_joint"]["extend"]["verdict"] == "opposite"
+    assert claims["one_joint"]["split"]["verdict"] == "within noise"
+    assert claims["one_joint"]["split"]["family"].startswith("the atlas claims' tests")
+    # a cell against the standard leg: paired by seed over 6 seeds, Holm over the 12 cells
+    cell = numbers["groups"]["flat-straight/extend"]["tests"]["cells"]["sphere,1"]
+    assert cell["n"] == 6 and cell["p"] == pytest.approx(2 / 2**6) and cell["positive"] == 6
+    assert cell["p_adjusted"] == pytest.approx(6 * 2 / 2**6)  # Holm over the 6 cells
+    assert cell["verdict"] == "too few seeds to tell"  # 6 x 0.031 cannot go below 0.05
+    # the reproduction page takes its verdicts for these claims from the atlas
+    page = {"atlas": {"study": numbers["study"], "claims": claims}}
+    own = ("not testable yet", "final designs' rule", "no sphere designs")
+    verdict, rule, measured = reproduction_atlas.answer("spheres_beat_cubes", page, own)
+    assert verdict == "not reproduced (the opposite holds with extend and split legs)"
+    assert "no sphere designs" in rule and "extend legs:" in measured and "split legs:" in measured
+    assert reproduction_atlas.answer("hilly_stiff_springs", page, own)[0] == "reproduced"
+    kept = ("not reproduced", "rule", "finals")
+    assert reproduction_atlas.answer("one_joint_per_leg", page, kept)[0] == "not reproduced"
+    assert reproduction_atlas.answer("spheres_beat_cubes", {}, own) == own
+    # the page is written between its markers, and --from-json restates the same numbers
+    (tmp_path / "atlas.md").write_text("# The design atlas\n\nintro\n")
+    atlas.write(numbers, tmp_path)
+    text = (tmp_path / "atlas.md").read_text()
+    assert text.startswith("# The design atlas\n\nintro\n") and text.count(atlas.BEGIN) == 1
+    again = atlas.restate(json.loads((tmp_path / "data" / "atlas.json").read_text()))
+    assert again["claims"] == numbers["claims"]
+    atlas.write(again, tmp_path)
+    assert (tmp_path / "atlas.md").read_text() == text
