@@ -702,3 +702,53 @@ def test_the_atlas_study_answers_the_shape_joint_and_spring_claims(monkeypatch, 
     assert again["claims"] == numbers["claims"]
     atlas.write(again, tmp_path)
     assert (tmp_path / "atlas.md").read_text() == text
+
+
+def _openroach_numbers() -> dict:
+    """Two arms x 6 seeds of one scenario with known fronts: tips+gait's members are 10 %
+    lower in both metrics than tips', and both dominate the standard leg."""
+
+    def run(scale: float, seed: int, gait: bool) -> dict:
+        def member(e: float, d: float, on: bool) -> dict:
+            design = {"primitive": "cube", "joints": 0, "height": 0.005, "width": 0.02}
+            design.update({"mass": 0.01, **({"gait_frequency": 0.5} if gait else {})})
+            return {"design": design, "means": [e, d], "speed": 0.1, "failures": 0,
+                    "on_front": on, "both_better": on}  # fmt: skip
+
+        k = scale * (1 + 0.01 * seed)
+        members = [member(6 * k, 0.5 * k, True), member(5 * k, 0.55 * k, True)]
+        members.append(member(7 * k, 0.7 * k, False))  # dominated after validation
+        standard = member(7.2, 0.63, False)
+        return {"metrics": ["electrical_per_metre", "deviation"], "reference": [14.3, 1.26],
+                "members": members, "standard": standard, "episodes": 32}  # fmt: skip
+
+    scenario = {
+        "tips": {str(s): run(1.0, s, False) for s in range(6)},
+        "tipsgait": {str(s): run(0.9, s, True) for s in range(6)},
+    }
+    study = {"file": "examples/study-openroach.yaml", "runs": 12, "finished": 12}
+    return {"format": "roachevo-openroach-study/1", "study": study, "scenarios": {"x": scenario}}
+
+
+def test_the_openroach_study_pairs_its_arms_by_seed(monkeypatch, tmp_path) -> None:
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    import openroach
+
+    numbers = openroach.restate(_openroach_numbers())
+    t = numbers["tests"]["x"]
+    gain = t["gait_gain"]  # larger hypervolume in 6 of 6 seeds: p = 2 / 2^6, one comparison
+    assert gain["n"] == 6 and gain["positive"] == 6 and gain["p"] == pytest.approx(2 / 2**6)
+    assert gain["verdict"] == "better" and gain["mean"] > 0
+    tips = t["arms"]["tips"]
+    assert tips["front_members"] == 12 and tips["primitives"] == {"cube": 12}
+    assert tips["dominating"] == [2] * 6 and tips["both_better"] == [2] * 6
+    # margin: the member (6, 0.5) against the standard (7.2, 0.63) beats it by min(1/6, 0.206)
+    assert tips["margin"][0] == pytest.approx(1 - 6 / 7.2, rel=1e-5)  # 6 digits kept
+    hv = openroach.hypervolume_under([[6, 0.5], [5, 0.55]], [14.3, 1.26])
+    assert tips["hypervolume"][0] == pytest.approx(hv, rel=1e-5)
+    assert t["arms"]["tipsgait"]["ranges"]["gait_frequency"] == [0.5, 0.5]
+    openroach.write(numbers, tmp_path)
+    text = (tmp_path / "openroach.md").read_text()
+    assert openroach.BEGIN in text and "**better**" in text
+    again = openroach.restate(json.loads((tmp_path / "data" / "openroach.json").read_text()))
+    assert again["tests"] == numbers["tests"]
