@@ -216,3 +216,15 @@ def test_hill_climbing_re_scores_its_incumbent_in_every_iteration_of_the_loop() 
     assert second[0] == first[int(np.argmin(values))]  # the incumbent, re-scored on new episodes
     assert backend.calls[1][0][0] != backend.calls[0][0][0]
     assert run.optimiser.value == min(backend.calls[1][1][:6])  # its fresh score or a better one
+
+
+def test_cmaes_noise_handling_needs_room_for_its_reevaluations_at_load_time() -> None:
+    sets = ["optimiser.kind=cmaes", "optimiser.noise_handling=true"]
+    with pytest.raises(SpecError) as info:
+        load_spec(
+            ROOT / "examples" / "quickstart.yaml", overrides=[*sets, "optimiser.population=4"]
+        )
+    (problem,) = info.value.problems
+    assert problem.message.endswith("population must be at least 5, not 4")
+    assert reevaluations(5) == 2  # the ES keeps 3, cma's minimum
+    load_spec(ROOT / "examples" / "quickstart.yaml", overrides=[*sets, "optimiser.population=5"])

@@ -122,6 +122,17 @@ class CmaesOptions(_Budget):
         ),
     )
 
+    @model_validator(mode="after")
+    def _room_for_reevaluations(self) -> CmaesOptions:
+        # 2 + population // 20 slots re-evaluate (roachevo.optim.cmaes.reevaluations); the ES
+        # keeps the rest and needs 3 of its own
+        if self.noise_handling and self.population < 5:
+            raise ValueError(
+                f"noise_handling re-evaluates 2 designs per iteration: population must be at "
+                f"least 5, not {self.population}"
+            )
+        return self
+
 
 class RandomOptions(_Budget):
     """Uniform random search: the sanity floor every method must beat."""
