@@ -122,7 +122,7 @@ def _text(table: object) -> str:
 def test_the_validation_table_shows_raw_and_adjusted_p_and_still_reads_format_1() -> None:
     from roachevo.report.validation_table import validation_sentence, validation_table
 
-    assert FORMAT_VERSION == 2
+    assert FORMAT_VERSION == 3
     tests = _tests((-0.02, 0.01), (-0.01, 0.03))
     adjust_top_k(tests)
     text = _text(validation_table(_validation(tests, 2)))

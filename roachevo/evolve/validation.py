@@ -18,8 +18,18 @@ every search seed (``roachevo.seeding``), so every comparison is paired. For eac
   ``better`` / ``worse`` when the adjusted p is below 0.05, else ``within noise``; with fewer
   than 2 pairs it is ``not tested`` (and left out of the family).
 
-``FORMAT_VERSION`` 2 added ``p_adjusted`` and ``family`` and moved the verdict onto the
-adjusted p; version 1 files (raw p only, verdict from the unadjusted interval) are still read.
+``validate(..., racing=True)`` (``validation.racing``, from ``roachevo.runs.held_out``) races
+the designs instead (``roachevo.evolve.racing``, ``roachevo.evolve.race_loop``): rounds of the
+same episodes, a design stopping once its comparisons are decided; each entry then has
+``episodes`` (a prefix of ``seeds``) and ``stopped``, its ``vs_standard`` ``p`` is the race's
+repeated p-value and ``ci`` the repeated confidence interval, and a ``racing`` section says how.
+A pareto objective (the ``front`` section), the atlas, transfers and model checks are always
+validated fixed; so is a run where nothing varies (one episode).
+
+``FORMAT_VERSION`` 3 added ``fixed_episodes`` (the episodes a fixed validation spends, ``N x
+(top_k + 1)``; equal to ``evaluated_episodes`` unless raced) and the raced layout; 2 added
+``p_adjusted`` and ``family`` and moved the verdict onto the adjusted p; files of 1 and 2 are
+still read (version 1: raw p only, verdict from the unadjusted interval).
 
 The run's validated best is the design with the fewest failed episodes, then the lowest mean.
 When no condition varies every episode is the same, so one episode is run and nothing is tested.
@@ -37,6 +47,7 @@ from roachevo.backends.base import Backend
 from roachevo.design.genome import design_from_tip
 from roachevo.evolve.candidates import Candidate
 from roachevo.evolve.front_validation import annotate_front
+from roachevo.evolve.race_loop import race, race_record
 from roachevo.paired import ALPHA, holm
 from roachevo.seeding import VALIDATION, derive_seed
 from roachevo.sim.evaluate import SCALARS, Evaluation
@@ -44,7 +55,7 @@ from roachevo.spec.model import Spec
 from roachevo.spec.search import ParetoObjective
 from roachevo.stats import T_LEVEL, paired_difference, t_interval
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 LEVEL = T_LEVEL
 
 
@@ -106,30 +117,31 @@ def validate(
     episodes: int | None = None,
     first: int = 0,
     search_hypervolume: float | None = None,
+    racing: bool = False,
 ) -> dict[str, Any]:
     """Evaluate the candidates and the standard leg on the held-out episodes (module docs);
     ``first`` skips that many episodes of the validation stream (a confirmation set that the
     selection never saw). For a pareto objective the result also has a ``front`` section
-    (``roachevo.evolve.front_validation``)."""
+    (``roachevo.evolve.front_validation``). ``racing`` races them instead (``racing``
+    section), unless the objective is pareto or no condition varies."""
     n = spec.validation.episodes if episodes is None else episodes
     seeds = validation_seeds(spec, n, first)
     standard = Candidate(design_from_tip(spec.robot.standard_tip), "standard")
     everyone = [*candidates, standard]
-    results = backend.evaluate([c.design for c in everyone], [seeds] * len(everyone))
-    designs = [_summary(c, r) for c, r in zip(everyone, results, strict=True)]
-    reference = [e.objective for e in results[-1].episodes]
-    for entry, result in zip(designs[:-1], results[:-1], strict=True):
-        mine = [e.objective for e in result.episodes]
-        entry["vs_standard"] = paired_difference(mine, reference) if mine and reference else None
-    adjust_top_k([d["vs_standard"] for d in designs[:-1]])
-    designs[-1]["vs_standard"] = None
-    searched = [i for i, d in enumerate(designs[:-1]) if d["objective"] is not None]
-    best = min(
-        searched, key=lambda i: (designs[i]["failures"], designs[i]["objective"]), default=None
-    )
     out: dict[str, Any] = {}
+    raced = racing and not isinstance(spec.objective, ParetoObjective) and len(seeds) > 1
+    if raced:
+        results, state = race(spec, backend, [c.design for c in everyone], seeds)
+        designs = [_summary(c, r) for c, r in zip(everyone, results, strict=True)]
+        out = race_record(state, designs, family_caption)
+        best = out.pop("best")
+    else:
+        results = backend.evaluate([c.design for c in everyone], [seeds] * len(everyone))
+        designs = [_summary(c, r) for c, r in zip(everyone, results, strict=True)]
+        best = _fixed(designs, results)
     if isinstance(spec.objective, ParetoObjective):
         out["front"] = annotate_front(spec.objective, designs, results, search_hypervolume)
+    fixed = len(seeds) * len(everyone)
     return {
         **out,
         "format_version": FORMAT_VERSION,
@@ -140,5 +152,21 @@ def validate(
         "level": LEVEL,
         "designs": designs,
         "best": best,
-        "evaluated_episodes": len(seeds) * len(everyone),
+        "evaluated_episodes": sum(len(r.episodes) for r in results) if raced else fixed,
+        "fixed_episodes": fixed,
     }
+
+
+def _fixed(designs: list[dict[str, Any]], results: Sequence[Evaluation]) -> int | None:
+    """Pair every design with the standard leg on all episodes, Holm over the family; the
+    validated best: the fewest failed episodes, then the lowest mean."""
+    reference = [e.objective for e in results[-1].episodes]
+    for entry, result in zip(designs[:-1], results[:-1], strict=True):
+        mine = [e.objective for e in result.episodes]
+        entry["vs_standard"] = paired_difference(mine, reference) if mine and reference else None
+    adjust_top_k([d["vs_standard"] for d in designs[:-1]])
+    designs[-1]["vs_standard"] = None
+    searched = [i for i, d in enumerate(designs[:-1]) if d["objective"] is not None]
+    return min(
+        searched, key=lambda i: (designs[i]["failures"], designs[i]["objective"]), default=None
+    )

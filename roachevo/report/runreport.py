@@ -79,6 +79,10 @@ _VALIDATION_HEADERS = {
     "vs standard [95 % CI]": "difference to the standard [95 % CI]",
     "p/Holm": "p (paired t-test, raw / Holm)",
 }
+_RACED_HEADERS = _VALIDATION_HEADERS | {
+    "vs standard [95 % CI]": "difference to the standard [95 % repeated CI]",
+    "p/Holm": "p (repeated, raw / Holm)",
+}
 
 
 def markdown_from_table(table: Any, headers: dict[str, str] | None = None) -> str:
@@ -214,8 +218,9 @@ def _columns(
 def _validation_section(validation: dict[str, Any], made: dict[str, list[Path]]) -> list[str]:
     table = validation_table(validation)
     lines = ["## Validation", "", validation_sentence(validation), ""]
-    lines += [f"{table.title}:", "", markdown_from_table(table, _VALIDATION_HEADERS)]
-    lines.append("")
+    headers = _RACED_HEADERS if validation.get("racing") else _VALIDATION_HEADERS
+    lines += [f"{table.title}:", "", markdown_from_table(table, headers)]
+    lines += ["", str(table.caption), ""] if table.caption else [""]  # a race's episodes
     if made.get("validation"):
         lines += [
             f"![validation]({made['validation'][0].name})",

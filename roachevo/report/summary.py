@@ -136,17 +136,26 @@ def validated_best(validation: dict[str, Any] | None) -> dict[str, Any] | None:
 
 
 def validation_summary(validation: dict[str, Any] | None) -> dict[str, Any] | None:
-    """What ``show --json`` prints under ``"validation"``: episodes, designs, best (index)."""
+    """What ``show --json`` prints under ``"validation"``: episodes (those run,
+    ``evaluated_episodes``, and those a fixed validation spends, ``fixed_episodes``), the
+    ``racing`` section (None unless raced), designs, best (index)."""
     if not validation:
         return None
     keep: tuple[str, ...] = ("role", "design", "objective", "ci", "metrics", "vs_standard")
     keep += ("failures", "search_objective", "generation")
+    raced = ("episodes", "stopped")  # a raced validation's, per design
     return {
         "episodes": validation["episodes"],
         "evaluated_episodes": validation["evaluated_episodes"],
+        # a file before format 3 was always validated fixed: it spent what it evaluated
+        "fixed_episodes": validation.get("fixed_episodes", validation["evaluated_episodes"]),
+        "racing": validation.get("racing"),
         "varies": validation["varies"],
         "metrics_version": validation.get("metrics_version"),
-        "designs": [{k: d.get(k) for k in keep} for d in validation["designs"]],
+        "designs": [
+            {k: d.get(k) for k in keep} | {k: d[k] for k in raced if k in d}
+            for d in validation["designs"]
+        ],
         "best": validation["best"],
     }
 

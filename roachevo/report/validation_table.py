@@ -40,16 +40,32 @@ def family_of(validation: dict[str, Any]) -> str:
     return "nothing tested"
 
 
+def racing_caption(validation: dict[str, Any]) -> str | None:
+    """For a raced validation, the episodes it ran against a fixed validation's, in words."""
+    if not validation.get("racing"):
+        return None
+    return (
+        f"racing: {validation['evaluated_episodes']} of {validation['fixed_episodes']} "
+        f"episodes (fixed: {validation['episodes']} per design); failed = of the design's own "
+        "episodes; p = repeated p-value, CI = 95 % repeated CI (docs/method.md)"
+    )
+
+
 def validation_table(validation: dict[str, Any]) -> Table:
     """One row per validated design: search objective, validated mean [95 % CI], failures,
     paired difference to the standard leg [95 % CI], the raw and the Holm-adjusted p (over
-    the k designs, the caption says) and the verdict, from the adjusted p."""
+    the k designs, the caption says) and the verdict, from the adjusted p. A raced validation
+    counts each design's failures of its own episodes and says under the table how many
+    episodes it ran (:func:`racing_caption`)."""
     n = validation["episodes"]
+    per = f"{n} paired episode(s) per design"
+    if validation.get("racing"):
+        per = f"up to {n} paired episodes per design, raced"
     title = (
-        f"Held-out validation ({n} paired episode(s) per design; objective [-], lower is "
-        f"better; * = validated best; {family_of(validation)})"
+        f"Held-out validation ({per}; objective [-], lower is better; * = validated best; "
+        f"{family_of(validation)})"
     )
-    table = Table(title=title, header_style="bold")
+    table = Table(title=title, header_style="bold", caption=racing_caption(validation))
     table.add_column("design")
     for name in ("search obj.", "validated obj. [95 % CI]", "failed"):
         table.add_column(name, justify="right")
@@ -65,7 +81,7 @@ def validation_table(validation: dict[str, Any]) -> Table:
             label,
             fmt(entry.get("search_objective")),
             fmt(entry.get("objective")) + _ci(entry.get("ci")),
-            f"{entry.get('failures', 0)}/{n}",
+            f"{entry.get('failures', 0)}/{entry.get('episodes', n)}",
             ("-" if difference is None else f"{difference:+.4g}") + _ci(vs.get("ci")),
             ("-" if p is None else f"{p:.2g}")
             + "/"
@@ -94,11 +110,16 @@ def validation_sentence(validation: dict[str, Any]) -> str:
     words = VERDICT_WORDS[verdict]
     adjusted = vs.get("p_adjusted")
     holm = "" if adjusted is None else f", {vs['family']}: {adjusted:.2g}"
+    raced = bool(validation.get("racing"))
+    test = "repeated CI{}, the race's repeated p" if raced else "CI{}, paired t-test p"
+    spent = f"{validation['evaluated_episodes']} validation episodes"
+    if raced:
+        spent = f"racing ran {validation['evaluated_episodes']} of {validation['fixed_episodes']}"
+        spent += " validation episodes, which"
     return (
         f"validated best is {words}: difference {vs['difference']:+.4g} "
-        f"(95 % CI{_ci(vs['ci'])}, paired t-test p = {vs['p']:.2g}{holm}, {vs['pairs']} "
-        f"paired held-out episodes); {validation['evaluated_episodes']} validation episodes "
-        "are not counted as search budget"
+        f"(95 % {test.format(_ci(vs['ci']))} = {vs['p']:.2g}{holm}, {vs['pairs']} "
+        f"paired held-out episodes); {spent} are not counted as search budget"
     )
 
 

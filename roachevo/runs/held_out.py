@@ -47,7 +47,9 @@ def run_validation(
         candidates = distinct_best(rows, k)
     if bus is not None:
         bus.emit(ValidationStarted(len(candidates) + 1, len(validation_seeds(spec, n))))
-    result = validate(spec, backend, candidates, n, search_hypervolume=search_hv)
+    result = validate(
+        spec, backend, candidates, n, search_hypervolume=search_hv, racing=spec.validation.racing
+    )
     result.update(result_versions(None))
     result["search_evaluations"] = len(rows)
     run.save_validation(result)
