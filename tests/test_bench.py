@@ -752,3 +752,32 @@ def test_the_openroach_study_pairs_its_arms_by_seed(monkeypatch, tmp_path) -> No
     assert openroach.BEGIN in text and "**better**" in text
     again = openroach.restate(json.loads((tmp_path / "data" / "openroach.json").read_text()))
     assert again["tests"] == numbers["tests"]
+
+
+def test_noise_aware_bench_pairs_arms_by_seed_and_compares_racing(monkeypatch) -> None:
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    import noise_aware
+
+    def entry(objective: float, cpu: float) -> dict:
+        return {"cpu_s": cpu, "validated": {"objective": objective}}
+
+    plain = {str(s): entry(0.40 + 0.01 * s, 10.0) for s in range(6)}
+    noisy = {str(s): entry(0.39 + 0.01 * s, 11.0) for s in range(6)}  # lower in every seed
+    check = {
+        "fixed": {"verdicts": ["better", "within noise"], "evaluated_episodes": 96, "cpu_s": 9},
+        "racing": {"verdicts": ["better", "worse"], "evaluated_episodes": 40, "cpu_s": 4},
+    }
+    results = {
+        "runs": {"flat": {"cmaes": plain, "cmaes+noise": noisy}},
+        "validations": {"flat": {"cmaes-s0": check}},
+    }
+    t = noise_aware.pair_tests(results)["flat"]["cmaes"]
+    assert t["n"] == 6 and t["negative"] == 6 and t["mean"] == pytest.approx(-0.01)
+    assert t["p"] == pytest.approx(2 / 2**6) and t["verdict"] == "better"  # one pair: Holm = p
+    assert t["cpu_ratio"] == pytest.approx(1.1)
+    r = noise_aware.racing_summary(results)["flat"]
+    assert r["episodes"] == [40, 96] and r["verdicts_agree"] == [1, 2]
+    assert r["disagreements"] == ["within noise -> worse"]
+    results["tests"], results["racing"] = {"flat": {"cmaes": t}}, {"flat": r}
+    text = noise_aware.tables(results)
+    assert "CPU on / off 1.10x" in text and "40 of 96 episodes (0.42x)" in text

@@ -180,7 +180,8 @@ def paired_z(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
     """Over the last axis, the finite pairs of ``a - b``: ``(z, t, n)``, the paired t statistic
     ``t = mean / (s / sqrt(n))`` (Student 1908; 0 below 2 pairs, +-inf for equal non-zero
     differences) and its normal deviate ``z`` (:func:`z_of_t`)."""
-    d = a - b
+    with np.errstate(invalid="ignore"):  # inf - inf (both failed): not a pair
+        d = a - b
     ok = np.isfinite(d)
     n = ok.sum(axis=-1)
     dz = np.where(ok, d, 0.0)
