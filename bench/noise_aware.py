@@ -6,7 +6,8 @@ Every arm runs on the robust examples (varied conditions, common random numbers,
 backend, one run at a time, so a run's CPU time is this process's ``time.process_time``:
 
 * ``hill_climb`` and ``cmaes`` with ``optimiser.noise_handling`` off and on (``tpe`` and
-  ``gp`` too when their ``noise_handling`` exists). The arms of a pair spend the same
+  ``gp`` too when their ``noise_handling`` exists), and ``reinforce`` with its ``baseline``
+  off (Eq. 3.6 literally) and on (:data:`OPTION`). The arms of a pair spend the same
   evaluations (``population`` counts re-evaluations), so they meet at about equal CPU; each
   run's CPU seconds are printed and the pair's ratio with them.
 * Racing: each plain run's ``top_k`` finalists are validated again with
@@ -43,7 +44,11 @@ from roachevo.spec.loader import load_spec  # noqa: E402
 from roachevo.store import RunDir, is_run_dir  # noqa: E402
 
 SCENARIOS = {"flat": "robust-flat-straight.yaml", "hills": "robust-hilly-straight.yaml"}
-PAIRS = ("hill_climb", "cmaes", "tpe", "gp")  # each: noise_handling off, on
+PAIRS = ("hill_climb", "cmaes", "tpe", "gp", "reinforce")  # each: the option off, on
+# the option that makes each method noise-aware; REINFORCE's is its baseline: under common
+# random numbers every design of an iteration meets the same episodes, so the population's mean
+# return is a per-episode baseline (Williams 1992) that removes the episodes' shared luck
+OPTION = {k: "noise_handling" for k in PAIRS} | {"reinforce": "baseline"}
 DEFAULTS: dict[str, Any] = {
     "seeds": 6,
     "generations": 4,
@@ -53,7 +58,7 @@ DEFAULTS: dict[str, Any] = {
     "top_k": 5,
     "validation_episodes": 32,
     "scenarios": sorted(SCENARIOS),
-    "optimisers": ["hill_climb", "cmaes", "tpe"],
+    "optimisers": ["hill_climb", "cmaes", "tpe", "reinforce"],
 }
 QUICK = {
     **DEFAULTS,
@@ -78,8 +83,9 @@ def supports_noise_handling(kind: str) -> bool:
         "cmaes": options.CmaesOptions,
         "tpe": options.TpeOptions,
         "gp": options.GpOptions,
+        "reinforce": options.ReinforceOptions,
     }[kind]
-    return "noise_handling" in model.model_fields
+    return OPTION[kind] in model.model_fields
 
 
 def overrides(kind: str, noise: bool, seed: int, a: argparse.Namespace) -> list[str]:
@@ -87,7 +93,7 @@ def overrides(kind: str, noise: bool, seed: int, a: argparse.Namespace) -> list[
         f"seed={seed}",
         f"evolution.generations={a.generations}",
         f"optimiser={{kind: {kind}, population: {a.population}, iterations: {a.iterations}"
-        + (", noise_handling: true}" if noise else "}"),
+        + (f", {OPTION[kind]}: true}}" if noise else "}"),
         f"evaluation.episodes={a.episodes}",
         "evaluation.backend=serial",
         f"validation.episodes={a.validation_episodes}",
