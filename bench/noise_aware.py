@@ -260,6 +260,8 @@ def main(argv: list[str] | None = None) -> int:
     for key, value in DEFAULTS.items():
         if isinstance(value, int):
             parser.add_argument(f"--{key.replace('_', '-')}", type=int, default=None)
+    parser.add_argument("--scenarios", nargs="+", choices=sorted(SCENARIOS), default=None)
+    parser.add_argument("--optimisers", nargs="+", choices=PAIRS, default=None)
     a = parser.parse_args(argv)
     if a.summary:
         results = json.loads(Path(a.summary).read_text())
