@@ -126,6 +126,14 @@ def test_per_side_coupling_refuses_gait_genes_that_need_independent_hips(tmp_pat
     assert per_leg.exit_code == 0, per_leg.stderr
 
 
+def test_a_servo_torque_condition_on_dc_motors_is_refused(tmp_path: Path) -> None:
+    # the servo's torque limit does not exist on a dc_motor: the draw would do nothing
+    drive = "robot.drivetrain={kind: dc_motor, coupling: per_leg}"  # codesign's gait allows it
+    [line] = _errors(tmp_path, drive, "conditions.robot.torque_scale={min: 0.9, max: 1.1}")
+    assert line.startswith("conditions.robot.torque_scale (--set):")
+    assert "which robot.drivetrain dc_motor does not have" in line
+
+
 def test_split_joints_add_no_volume_to_the_satisfiability_check() -> None:
     from roachevo.spec.model import leg_volume_ratio
 

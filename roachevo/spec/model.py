@@ -21,6 +21,7 @@ from roachevo.spec.run import (
     OutputSpec,
     ReinforceOptions,
     ValidationSpec,
+    pruning_problems,
 )
 from roachevo.spec.search import (
     Constraints,
@@ -149,6 +150,8 @@ def cross_field_problems(spec: Spec) -> list[Problem]:
     problems += _objective_problems(spec)
     problems += _drivetrain_problems(spec)
     problems += _atlas_problems(spec)
+    episodes, vary, common = spec.evaluation.episodes, spec.episodes_vary, spec.common_conditions
+    problems += pruning_problems(spec.optimiser, episodes, vary, common, spec.pareto)
     return problems
 
 
@@ -170,13 +173,23 @@ PER_SIDE_EXCLUDES = ("duty_factor", "stance_sweep")  # gait genes that need inde
 
 
 def _drivetrain_problems(spec: Spec) -> list[Problem]:
-    """Gait genes that one motor per side cannot walk: its three legs turn together at the
-    motor's speed, so no leg can have a stance and a swing speed of its own."""
+    """A servo-only condition on DC motors (it would do nothing), and gait genes that one motor
+    per side cannot walk: its three legs turn together at the motor's speed, so no leg can
+    have a stance and a swing speed of its own."""
     drive = spec.robot.drivetrain
     gait = spec.design_space.gait
+    out: list[Problem] = []
+    if drive.kind == "dc_motor" and spec.conditions.robot.torque_scale is not None:
+        out.append(
+            (
+                ("conditions", "robot", "torque_scale"),
+                "scales the servo's torque limit, which robot.drivetrain dc_motor does not "
+                "have (its torque comes from the supply voltage and the motor's constants)",
+            )
+        )
     if drive.kind != "dc_motor" or drive.coupling != "per_side" or gait is None:
-        return []
-    return [
+        return out
+    return out + [
         (
             ("design_space", "gait", name),
             "needs independent hips; robot.drivetrain.coupling per_side turns each side's "
