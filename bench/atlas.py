@@ -23,9 +23,10 @@ elite and the standard leg on the run's 32 held-out episodes) and writes
   - ``springs_hills``: log10 of the spring constant of the 1-joint elites (mean over shapes),
     hilly minus flat, paired by path and seed.
 
-  Each is one signed-rank test over its runs (24, or 12 pairs for the springs) per leg model,
-  the 10 tests one Holm family ("the atlas claims' tests"); each scenario's mean and
-  t-interval (6 seeds) is shown beside it.
+  Each is one signed-rank test over its runs per robot model (``extend`` and ``split``: 24
+  runs, 12 pairs for the springs; ``openroach``, the straight paths only: 12 runs, 6 pairs),
+  the 15 tests one Holm family ("the atlas claims' tests"); each scenario's mean and
+  t-interval (6 seeds) is shown beside it. A model with no finished run is left out.
 """
 
 from __future__ import annotations
@@ -46,9 +47,9 @@ from roachevo.spec.geometry import tip_volume
 ROOT = Path(__file__).resolve().parents[1]
 FORMAT = "roachevo-atlas-study/1"
 SCENARIOS = ("flat-straight", "flat-curved", "hilly-straight", "hilly-curved")
-LEGS = ("extend", "split")
+LEGS = ("extend", "split", "openroach")  # the study's robot models (its `legs` axis)
 SHAPES = ("cube", "cylinder", "sphere")
-FAMILY = "the atlas claims' tests (5 claims x 2 leg models)"
+FAMILY = "the atlas claims' tests (5 claims x 3 robot models)"
 CELL_FAMILY = "Holm over the cells of one scenario and leg model, against the standard leg"
 BEGIN, END = "<!-- atlas-study:begin -->", "<!-- atlas-study:end -->"
 
@@ -220,9 +221,10 @@ def claim_tests(numbers: dict[str, Any]) -> dict[str, Any]:
     """The report's shape, joint and spring claims asked of the atlases (module docstring):
     per claim and leg model, a signed-rank test over the runs' numbers, Holm over all ten."""
     tests: dict[str, dict[str, Any]] = {}
+    models = [m for m in LEGS if any(g["legs"] == m for g in numbers["groups"].values())]
     for claim, (what, unit, below) in CLAIMS.items():
         tests[claim] = {}
-        for legs in LEGS:
+        for legs in models:
             by_part = _claim_values(numbers, claim, legs)
             pooled = [v for values in by_part.values() for v in values]
             result = paired_seeds(pooled, [0.0] * len(pooled))
@@ -371,7 +373,9 @@ def section(numbers: dict[str, Any]) -> str:
     lines += [
         "### The report's claims, asked of the atlases",
         "",
-        f"One number per run (module docstring of `bench/atlas.py`); Holm over {FAMILY}.",
+        f"One number per run (module docstring of `bench/atlas.py`); Holm over {FAMILY}. "
+        "`openroach` is OpenRoACH's drivetrain (two DC gearmotors, split joints, 0.6 Hz), on the "
+        "straight paths only.",
         "",
         *claim_table(numbers),
         "",

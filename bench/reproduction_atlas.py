@@ -8,8 +8,8 @@ joint lengthens the leg, the report's examples; ``split``: joints divide the spo
 signed-rank test over the runs, Holm over the atlas's ten tests (its own family, stated).
 
 - :data:`ANSWERS`: claims the atlas answers in place of the final designs. The verdict is
-  ``reproduced`` when the claim holds under both leg models, ``reproduced with LEGS legs only``
-  under one, ``not reproduced`` when it holds under neither (``(the opposite holds ...)`` or
+  ``reproduced`` when the claim holds under every model, ``reproduced with MODELS only``
+  under some, ``not reproduced`` when it holds under none (``(the opposite holds ...)`` or
   ``(within noise)`` says how), ``too few seeds to tell`` when a test could not reach 0.05.
 - :data:`NOTES`: choice claims ("both RL methods end with one joint"), still judged on the final
   designs; the atlas's measurement of what the choice costs is added to theirs.
@@ -32,7 +32,6 @@ NOTES = {
     "one_joint_per_leg": ("one_joint",),
     "hill_climbing_also_one_joint": ("one_joint",),
 }
-LEGS = ("extend", "split")
 
 
 def _text(name: str, legs: str, t: dict[str, Any]) -> str:
@@ -44,20 +43,20 @@ def _text(name: str, legs: str, t: dict[str, Any]) -> str:
         f"{k} {v['mean']:+.3g}" for k, v in t["parts"].items() if v["mean"] is not None
     )
     return (
-        f"{legs} legs: {t['what']} = {t['mean']:+.3g}{unit}{interval} over {t['n']} runs{p}: "
+        f"{legs}: {t['what']} = {t['mean']:+.3g}{unit}{interval} over {t['n']} runs{p}: "
         f"{t['verdict']} (per scenario: {parts})"
         if t.get("mean") is not None
-        else f"{legs} legs: no finished runs"
+        else f"{legs}: no finished runs"
     )
 
 
 def _verdict(tests: dict[str, dict[str, Any]]) -> str:
-    said = {legs: tests[legs]["verdict"] for legs in LEGS if legs in tests}
+    said = {legs: t["verdict"] for legs, t in tests.items()}
     held = [legs for legs, v in said.items() if v == "reproduced"]
-    if len(held) == len(LEGS):
+    if held and len(held) == len(said):
         return "reproduced"
     if held:
-        return f"reproduced with {held[0]} legs only"
+        return f"reproduced with {' and '.join(held)} only"
     if any(v in ("not testable yet", "too few runs to tell") for v in said.values()):
         return (
             "too few seeds to tell"
@@ -66,7 +65,7 @@ def _verdict(tests: dict[str, dict[str, Any]]) -> str:
         )
     opposite = [legs for legs, v in said.items() if v == "opposite"]
     if opposite:
-        return f"not reproduced (the opposite holds with {' and '.join(opposite)} legs)"
+        return f"not reproduced (the opposite holds with {' and '.join(opposite)})"
     return "not reproduced (within noise)"
 
 
@@ -81,9 +80,10 @@ def answer(claim_id: str, numbers: dict[str, Any], own: Claim) -> Claim:
         rule = (
             f"the atlas study ({atlas['study']['finished']} of {atlas['study']['runs']} runs of "
             f"{atlas['study']['file']}; docs/atlas.md): {next(iter(tests.values()))['what']}, "
-            "one number per run, signed-rank test per leg model, Holm over the atlas claims' "
-            "10 tests; reproduced when the claim's sign holds after adjustment with both leg "
-            "models (the final designs had none of these cells: "
+            "one number per run, signed-rank test per robot model (extend and split legs, "
+            "OpenRoACH's drivetrain), Holm over the atlas claims' tests; reproduced when the "
+            "claim's sign holds after adjustment with every model (the final designs had none "
+            "of these cells: "
             f"{own[2] or own[0]})"
         )
         return _verdict(tests), rule, "; ".join(_text(name, legs, t) for legs, t in tests.items())

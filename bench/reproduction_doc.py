@@ -336,7 +336,7 @@ def families_text(numbers: dict[str, Any]) -> str:
         text += (
             " The shape, joint and spring claims are answered by the atlas study "
             "([atlas.md](atlas.md)): one number per run (a seed of a scenario), an exact "
-            "signed-rank test per leg model, Holm over the atlas's own 10 claim tests."
+            "signed-rank test per robot model, Holm over the atlas's own claim tests."
         )
     if tested:
         n = min(p["n"] for p in tested)

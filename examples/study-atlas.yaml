@@ -2,15 +2,16 @@
 # The report's shape and joint claims asked of design atlases (docs/atlas.md, docs/
 # reproduction.md): on the report's four scenarios, scored under the robust variation, the best
 # tip of every shape x joint count, each validated on 32 held-out episodes paired with the
-# standard leg. Two leg models: the thesis's (every joint lengthens the leg, `extend`) and
-# legs whose joints divide the existing spoke (`split`), so "a knee" is not also "a longer leg".
+# standard leg. Three robot models: the thesis's legs (every joint lengthens the leg,
+# `extend`), legs whose joints divide the existing spoke (`split`), so "a knee" is not also "a
+# longer leg", and OpenRoACH's DC-motor drivetrain with split legs (`openroach`).
 # Six seeds per arm: the smallest exact signed-rank p over seeds is 2 / 2^6 = 0.031, so a
 # difference can be declared between seeds at all (five seeds cannot go below 0.0625).
 # `python bench/atlas.py` turns the finished runs into docs/data/atlas.json and the tables of
 # docs/atlas.md. `roachevo study examples/study-atlas.yaml --dry-run` lists the runs and cost.
 version: 1
 name: atlas
-description: "atlases of the report's four scenarios, extend and split legs (docs/atlas.md)"
+description: "atlases of the report's four scenarios: extend and split legs, and OpenRoACH's drivetrain (docs/atlas.md)"
 scenarios:
   flat-straight: {spec: atlas-flat-straight.yaml}
   flat-curved:
@@ -41,4 +42,18 @@ grids:
       legs:
         extend: {robot.joint_placement: extend}
         split: {robot.joint_placement: split}
+    seeds: 0-5
+  # the same atlases on OpenRoACH's drivetrain (docs/physics.md): two DC gearmotors, one per
+  # side, at the real robot's 0.6 Hz (4.8 s episodes, about three revolutions), split joints,
+  # payloads up to the robot's own 0.2 kg; 10 generations (640 designs), the straight paths
+  - scenarios: [flat-straight, hilly-straight]
+    axes:
+      legs:
+        openroach:
+          robot.drivetrain: {kind: dc_motor, motor: pololu_298_lp, coupling: per_side}
+          robot.joint_placement: split
+          robot.gait_frequency: 0.6
+          episode.steps: 1600
+          conditions.robot: {payload: {min: 0.0, max: 0.2}}
+          evolution.generations: 10
     seeds: 0-5

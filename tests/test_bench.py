@@ -687,8 +687,9 @@ def test_the_atlas_study_answers_the_shape_joint_and_spring_claims(monkeypatch, 
     page = {"atlas": {"study": numbers["study"], "claims": claims}}
     own = ("not testable yet", "final designs' rule", "no sphere designs")
     verdict, rule, measured = reproduction_atlas.answer("spheres_beat_cubes", page, own)
-    assert verdict == "not reproduced (the opposite holds with extend and split legs)"
-    assert "no sphere designs" in rule and "extend legs:" in measured and "split legs:" in measured
+    assert verdict == "not reproduced (the opposite holds with extend and split)"
+    assert "no sphere designs" in rule and "extend:" in measured and "split:" in measured
+    assert "openroach" not in claims["sphere_vs_cube"]  # a model with no finished run
     assert reproduction_atlas.answer("hilly_stiff_springs", page, own)[0] == "reproduced"
     kept = ("not reproduced", "rule", "finals")
     assert reproduction_atlas.answer("one_joint_per_leg", page, kept)[0] == "not reproduced"
