@@ -14,7 +14,17 @@
 It prints the run's wall time and the floor's, their ratio (floor time / run time: the run's
 rate as a fraction of the floor's; goal >= 0.8x at G = 8 on flat and on hills), the time to
 the run's first finished batch of evaluations (see ``bench/run.py``), and the peak memory of
-the run's main process. Run from the repository root::
+the run's main process. A second table says where the run's wall time goes:
+
+- ``start-up``: until the first batch was handed to the database, less that batch's share of
+  the episodes below (imports, worker start-up, spec, run directory, optimiser);
+- ``episodes``: the workers' own time in the run's episodes (the rows' ``wall_time``, summed,
+  divided by the workers), split into ``physics`` (the C floor) and ``Python`` (the rest: the
+  per-step controller, gait, recording, metrics, model building);
+- ``rest``: the main process between batches and the workers' idle time at each batch's end
+  (the optimiser, the database and checkpoints, the barrier), and shutting down.
+
+Run from the repository root::
 
     python bench/end_to_end.py [--generations 8] [--repeats 3] [--steps 0]
 
@@ -111,6 +121,26 @@ def c_floor_wall(run_dir: Path, repeats: int) -> tuple[float, int]:
     return best, len(jobs)
 
 
+def worker_seconds(run_dir: Path) -> tuple[float, float]:
+    """The workers' time in every episode of the run, and in its first batch [s]."""
+    from roachevo.store import RunDir
+
+    with RunDir.open(run_dir).database(readonly=True) as db:
+        rows = db.evaluations()
+    first = [r for r in rows if r.generation == 0 and r.iteration == 0]
+    return sum(r.wall_time for r in rows), sum(r.wall_time for r in first)
+
+
+def breakdown(r: dict, floor: float, workers_s: tuple[float, float], workers: int) -> str:
+    """One line of the second table: where the run's wall time went (module docstring)."""
+    episodes, first = (w / workers for w in workers_s)
+    startup = max(0.0, (r["first"] or 0.0) - first)
+    rest = r["wall"] - startup - episodes
+    parts = [("start-up", startup), ("episodes", episodes), ("physics", floor),
+             ("Python", episodes - floor), ("rest", rest)]  # fmt: skip
+    return "  ".join(f"{n} {v:6.2f} s {100 * v / r['wall']:3.0f} %" for n, v in parts)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--generations", type=int, default=8, help="generations per run")
@@ -123,6 +153,7 @@ def main() -> int:
         f"{'scenario':8} {'episodes':>8} {'run [s]':>8} {'C floor [s]':>11} {'ratio':>6} "
         f"{'first batch [s]':>15} {'peak MiB':>8}"
     )
+    lines: list[str] = []
     for kind, name in SPECS.items():
         if args.only and kind != args.only:
             continue
@@ -131,10 +162,15 @@ def main() -> int:
             sets += [f"episode.steps={args.steps}"] if args.steps else []
             r = whole.one_run(ROOT / "examples" / name, "process", 2, sets, keep=Path(runs))
             floor, n = c_floor_wall(Path(runs) / r["name"], args.repeats)
+            lines.append(
+                f"  {kind:8} " + breakdown(r, floor, worker_seconds(Path(runs) / r["name"]), 2)
+            )
         print(
             f"{kind:8} {n:>8} {r['wall']:>8.2f} {floor:>11.2f} {floor / r['wall']:>5.2f}x "
             f"{r['first']:>15.2f} {r['main_mib']:>8.0f}"
         )
+    print("where the run's wall time goes (share of the run's wall time):")
+    print("\n".join(lines))
     return 0
 
 

@@ -280,6 +280,12 @@ def test_end_to_end_bench_replays_the_runs_own_episodes() -> None:
     )
     assert 0 < floor < run and 0 < first < run
     assert abs(ratio - floor / run) < 0.01
+    (parts,) = [line.split() for line in out.splitlines() if line.startswith("  flat")]
+    seconds = dict(zip(parts[1::5], map(float, parts[2::5]), strict=True))  # name v s pct %
+    assert list(seconds) == ["start-up", "episodes", "physics", "Python", "rest"]
+    assert seconds["physics"] == pytest.approx(floor, abs=0.01)
+    total = seconds["start-up"] + seconds["episodes"] + seconds["rest"]
+    assert total == pytest.approx(run, abs=0.02) and seconds["episodes"] > 0
 
 
 @pytest.mark.slow
