@@ -26,8 +26,14 @@ KINDS = sorted(registered())
 VARIANTS = {
     "hill_climb+noise": ("hill_climb", {"noise_handling": True}),
     "cmaes+noise": ("cmaes", {"noise_handling": True}),
+    "tpe+noise": ("tpe", {"noise_handling": True}),
 }
-"""Option variants that change what an optimiser asks or learns: each passes the suite too."""
+"""Option variants that change what an optimiser asks or learns: each passes the suite too
+(``gp+noise`` shares ``tpe+noise``'s driver; tests/test_pruning.py covers it, a GP suite
+costs about 90 s)."""
+EPISODES = 6
+"""Episodes of a staged optimiser's designs in the Driver: rounds of one, reported after each
+but the last (``Optimiser.report``)."""
 CASES = KINDS + list(VARIANTS)
 MODELS = get_args(get_args(run_spec.Optimiser)[0])
 SPEC_KINDS = {get_args(m.model_fields["kind"].annotation)[0] for m in MODELS}
@@ -73,22 +79,33 @@ def failing(genome: Genome) -> float:
     return math.inf if reflect(genome.cont)[0] > 0.66 else objective(genome)
 
 
-def calls(generations: int, iterations: int) -> Iterator[str]:
+def calls(generations: int, iterations: int, staged: bool = False) -> Iterator[str]:
     for _ in range(generations):
         yield "start"
         for _ in range(iterations):
             yield "ask"
+            yield from ["report"] * ((EPISODES - 1) if staged else 0)
             yield "tell"
+
+
+LUCK = np.random.default_rng(11).normal(0.0, 0.3, (16, EPISODES))
+"""Each ask's episode luck, shared by its designs (common random numbers)."""
 
 
 @dataclass
 class Driver:
-    """Algorithm 2 around an optimiser, one call at a time; logs every ask and best."""
+    """Algorithm 2 around an optimiser, one call at a time; logs every ask, stop and best.
+    A staged optimiser's designs meet EPISODES episodes in rounds, each scoring objective +
+    the ask's luck + a little noise of their own; a failed (inf) episode stops a design."""
 
     objective: Callable[[Genome], float] = objective
     asked: list[Genome] = field(default_factory=list)
     started: bool = False
     log: list[Any] = field(default_factory=list)
+    asks: int = 0
+    episode: int = 0  # the next episode of the pending ask
+    ran: list[list[float]] = field(default_factory=list)  # each slot's episode values so far
+    running: set[int] = field(default_factory=set)
 
     def step(self, opt: Optimiser, call: str) -> None:
         if call == "start":  # the next candidate is the previous generation's best
@@ -97,16 +114,39 @@ class Driver:
         elif call == "ask":
             self.asked = opt.ask()
             self.log.append([g.to_list() for g in self.asked])
+            self.ran, self.running = [[] for _ in self.asked], set(range(len(self.asked)))
+            self.asks, self.episode = self.asks + 1, 0
+            if opt.staged:
+                self.run_round()
+        elif call == "report":
+            stop = opt.report(self.episode - 1, {c: self.ran[c][-1] for c in self.running})
+            self.running -= set(stop)
+            self.log.append(["stop", list(stop)])
+            self.run_round()
         else:
-            tell(opt, self.asked, [self.objective(g) for g in self.asked])
+            told = [self.objective(g) for g in self.asked]
+            if opt.staged:
+                told = [float(np.mean(v)) for v in self.ran]
+            tell(opt, self.asked, told)
             genome, value = opt.best()
             self.log.append([genome.to_list(), value])
+
+    def run_round(self) -> None:
+        """The next episode of every running design; a failed one stops running."""
+        luck = LUCK[self.asks % len(LUCK), self.episode]
+        for c in sorted(self.running):
+            genome = self.asked[c]
+            own = 0.01 * math.sin(1e3 * float(np.sum(genome.cont)) + self.episode)
+            self.ran[c].append(self.objective(genome) + luck + own)
+            if not math.isfinite(self.ran[c][-1]):
+                self.running.discard(c)
+        self.episode += 1
 
 
 def play(case: str, seed: int, generations: int = 2, **budget: int) -> list[Any]:
     opts = options(case, **budget)
     opt, driver = create(space_of(case), opts, seed), Driver()
-    for call in calls(generations, opts.iterations):
+    for call in calls(generations, opts.iterations, opt.staged):
         driver.step(opt, call)
     return driver.log
 
@@ -184,6 +224,27 @@ def test_fresh_slots_follow_the_state(case: str) -> None:
 
 
 @pytest.mark.parametrize("case", CASES)
+def test_only_a_staged_optimiser_takes_reports_and_in_order(case: str) -> None:
+    opt = create(space_of(case), options(case), 0)
+    assert opt.staged == (case == "tpe+noise")
+    opt.start(CANDIDATE)
+    genomes = opt.ask()
+    if not opt.staged:
+        with pytest.raises(RuntimeError, match="staged"):
+            opt.report(0, {0: 1.0})
+        return
+    with pytest.raises(RuntimeError):
+        opt.report(1, {0: 1.0})  # episode 0 first
+    with pytest.raises(ValueError, match="finite"):
+        opt.report(0, {0: math.inf})
+    assert opt.report(0, {c: objective(g) for c, g in enumerate(genomes)}) == ()
+    with pytest.raises(RuntimeError):
+        opt.report(1, {len(genomes): 1.0})  # no such slot
+    tell(opt, genomes, [objective(g) for g in genomes])  # reports are optional at any round
+    assert opt.best()[1] == min(objective(g) for g in genomes)
+
+
+@pytest.mark.parametrize("case", CASES)
 def test_same_seed_same_run_and_different_seeds_differ(case: str) -> None:
     first = play(case, seed=3)
     assert play(case, seed=3) == first
@@ -199,7 +260,7 @@ def uninterrupted(case: str) -> list[Any]:
     opts = options(case)
     reference = Driver(failing)
     opt = create(space_of(case), opts, 5)
-    for call in calls(2, opts.iterations):
+    for call in calls(2, opts.iterations, opt.staged):
         reference.step(opt, call)
     return reference.log
 
@@ -208,9 +269,9 @@ def uninterrupted(case: str) -> list[Any]:
 @pytest.mark.parametrize("case", CASES)
 def test_state_round_trip_through_a_file(case: str, cut: int, tmp_path: Path) -> None:
     opts = options(case)
-    schedule = list(calls(2, opts.iterations))
     resumed = Driver(failing)
     opt = create(space_of(case), opts, 5)
+    schedule = list(calls(2, opts.iterations, opt.staged))
     for call in schedule[:cut]:
         resumed.step(opt, call)
     torch.save(opt.state_dict(), tmp_path / "state.pt")

@@ -14,7 +14,10 @@ so every comparison the optimiser makes within an iteration is paired. A slot th
 marks fresh (:meth:`~roachevo.optim.base.Optimiser.fresh_slots`: a re-evaluation, CMA-ES's
 noise handling) keeps its own ``(EVALUATION, g, i, c, e)`` under common random numbers too:
 slot 0 is never fresh, so those episodes are disjoint from the iteration's shared ones, and no
-other design of the run meets them. Mutation draws come from
+other design of the run meets them. A staged optimiser (``Optimiser.staged``: ``tpe``/``gp``
+with noise handling) has its designs scored one episode per round with the same seeds and may
+prune some (``roachevo.evolve.staged``): a pruned design ran a prefix of its episodes, and it
+is never the generation's best nor a member of the front archive. Mutation draws come from
 ``rng_for(run_seed, MUTATION, g)`` and the optimiser from ``derive_seed(run_seed, OPTIMISER)``.
 So a run is a pure function of its spec, whatever the backend, and resuming from a snapshot
 taken after generation g continues exactly as the uninterrupted run.
@@ -52,6 +55,7 @@ from roachevo.evolve.events import (
     RunStarted,
 )
 from roachevo.evolve.front import FrontArchive, generation_weights, normalised
+from roachevo.evolve.staged import evaluate_in_rounds
 from roachevo.optim import create
 from roachevo.optim.base import CellAxis, Optimiser, SearchSpace
 from roachevo.optim.pareto import chebyshev as chebyshev_score
@@ -145,18 +149,10 @@ class Evolution:
         if restart or not self.started:
             self.optimiser.start(self.candidate)
             self.started = True
-        told: list[tuple[Genome, Evaluation, float]] = []
-        entries = []
         references: dict[str, Evaluation] = {}
-        for i in range(self.spec.optimiser.iterations):
-            genomes = self.optimiser.ask()
-            fresh = self.optimiser.fresh_slots()
-            results = self._evaluate_iteration(g, i, genomes, references, fresh)
-            values = self._tell(g, genomes, results)
-            told += zip(genomes, results, values, strict=True)
-            pairs = enumerate(zip(genomes, results, strict=True))
-            entries += [(g, i, c, x, r) for c, (x, r) in pairs]
-        best_genome, best, _ = min(told, key=lambda entry: entry[2])
+        told, entries = self._iterations(g, references)
+        # a pruned design (a prefix of its episodes) ranks after every fully evaluated one
+        best_genome, best, _, _ = min(told, key=lambda entry: (entry[3], entry[2]))
         self._update_best(best, best_genome, g)
         if restart:
             self.candidate = self._mutate(best_genome if best.ok else self.candidate, g)
@@ -172,13 +168,31 @@ class Evolution:
                 standard=references["standard"],
                 next_candidate=self.space.decode(self.candidate),
                 evaluations=len(told),
-                failures=sum(not r.ok for _, r, _ in told),
+                failures=sum(not r.ok for _, r, _, _ in told),
                 wall_time=time.perf_counter() - start,
                 snapshot=self.snapshot(),
                 front=None if self.front is None else self.front.state(),
                 hypervolume=None if self.front is None else self.front.hypervolume,
             )
         )
+
+    def _iterations(
+        self, g: int, references: dict[str, Evaluation]
+    ) -> tuple[list[tuple[Genome, Evaluation, float, bool]], list[Any]]:
+        """The generation's ask/evaluate/tell iterations: every (genome, evaluation, ranking
+        score, pruned) told, and the front archive's entries (pruned designs left out)."""
+        told: list[tuple[Genome, Evaluation, float, bool]] = []
+        entries = []
+        for i in range(self.spec.optimiser.iterations):
+            genomes = self.optimiser.ask()
+            fresh = self.optimiser.fresh_slots()
+            results, pruned = self._evaluate_iteration(g, i, genomes, references, fresh)
+            values = self._tell(g, genomes, results)
+            flags = [c in pruned for c in range(len(genomes))]
+            told += zip(genomes, results, values, flags, strict=True)
+            pairs = enumerate(zip(genomes, results, strict=True))
+            entries += [(g, i, c, x, r) for c, (x, r) in pairs if c not in pruned]
+        return told, entries
 
     def _tell(self, g: int, genomes: list[Genome], results: list[Evaluation]) -> list[float]:
         """Tell the optimiser; return the scores that rank this generation's designs."""
@@ -208,8 +222,9 @@ class Evolution:
         genomes: list[Genome],
         references: dict[str, Evaluation],
         fresh: tuple[int, ...] = (),
-    ) -> list[Evaluation]:
-        """The asked designs (``fresh`` slots on their own episodes), plus (first iteration)
+    ) -> tuple[list[Evaluation], frozenset[int]]:
+        """The asked designs (``fresh`` slots on their own episodes; a staged optimiser's
+        in rounds, ``roachevo.evolve.staged``) and the slots it pruned, plus (first iteration)
         the standard and, in generation 0, the initial design."""
         designs = [self.space.decode(x) for x in genomes]
         seeds = [self._seeds(g, i, c, own=c in fresh) for c in range(len(designs))]
@@ -220,15 +235,22 @@ class Evolution:
             extra.append(("standard", self.standard, self._seeds(g, standard_i, 0)))
             if g == 0:
                 extra.append(("initial", self.initial, self._seeds(g, initial_i, 0)))
-        results = self.backend.evaluate(
-            designs + [d for _, d, _ in extra], seeds + [s for _, _, s in extra]
-        )
-        search, tail = results[: len(designs)], results[len(designs) :]
+        pruned: frozenset[int] = frozenset()
+        if self.optimiser.staged:
+            others = [(d, s) for _, d, s in extra]
+            search, tail, pruned = evaluate_in_rounds(
+                self.spec, self.backend, self.optimiser, designs, seeds, others
+            )
+        else:
+            results = self.backend.evaluate(
+                designs + [d for _, d, _ in extra], seeds + [s for _, _, s in extra]
+            )
+            search, tail = results[: len(designs)], results[len(designs) :]
         self.bus.emit(EvaluationsDone(g, i, "search", tuple(genomes), tuple(search)))
         for (role, _, _), result in zip(extra, tail, strict=True):
             references[role] = result
             self.bus.emit(EvaluationsDone(g, -1, role, (None,), (result,)))
-        return search
+        return search, pruned
 
     def _seeds(self, g: int, i: int, c: int, own: bool = False) -> list[int]:
         root = self.spec.seed

@@ -29,6 +29,26 @@ optimiser re-evaluates a genome there to measure how much its score owes to its 
 must follow from the optimiser's state (so a restored optimiser gives the same one) and never
 changes what ``population`` counts: every slot, fresh or not, is one evaluation.
 
+Staged evaluation (noise-aware search by pruning): an optimiser whose ``staged`` is true
+has each ask's designs scored in rounds of one episode, in episode order, and may stop some
+of them early::
+
+    genomes = opt.ask()
+    for e in range(episodes - 1):     # after every round but the last
+        stop = opt.report(e, {c: value_c_e for c in running})
+        running -= stop               # their remaining episodes are never run
+    opt.tell(genomes, objectives)     # each design's aggregate over the episodes it ran
+
+``value_c_e`` is slot ``c``'s objective on episode ``e`` plus its constraint penalty; a slot
+whose episode failed is never reported again (its evaluation has failed whatever follows),
+so every reported value is finite. Under common random numbers episode ``e`` of every slot
+met the same seed: the values of one round are paired. ``report`` returns the slots to stop
+(a subset of those reported; never all of them) and must follow from the optimiser's state.
+A stopped slot is *pruned*: its objective at ``tell`` is the aggregate of a prefix of its
+episodes, so it never becomes ``best()`` and the loop never ranks it as a generation's best.
+An ask told without reports is a full evaluation. Default: ``staged`` is false, ``report`` is
+never called, and every design gets all its episodes in one call, as before.
+
 ``state_dict()`` may be called between any two calls; ``load_state_dict(opt.state_dict())`` on
 a freshly constructed optimiser with the same arguments must make it continue exactly as the
 original would (same asks, same bests). State dicts hold only JSON-compatible values, numpy
@@ -39,7 +59,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -86,6 +106,13 @@ class Optimiser(ABC):
         self.rng = np.random.default_rng(seed)
         self._pending: list[Genome] | None = None
         self._best: tuple[Genome, float] | None = None
+        self._rounds = 0  # reports on the pending ask (staged evaluation)
+        self._stopped: set[int] = set()  # slots of the pending ask stopped by report()
+
+    @property
+    def staged(self) -> bool:
+        """Whether the loop scores this optimiser's asks in rounds (:meth:`report`)."""
+        return False
 
     def start(self, candidate: Genome) -> None:
         """Begin a generation centred on ``candidate``; forgets the previous best."""
@@ -101,6 +128,7 @@ class Optimiser(ABC):
         if len(genomes) != self.population:
             raise AssertionError(f"{self.kind} asked {len(genomes)} != {self.population}")
         self._pending = genomes
+        self._rounds, self._stopped = 0, set()
         return genomes
 
     def fresh_slots(self) -> tuple[int, ...]:
@@ -112,6 +140,24 @@ class Optimiser(ABC):
         if list(slots) != sorted(set(slots)) or any(not 0 < c < self.population for c in slots):
             raise AssertionError(f"{self.kind} marked fresh slots {slots} of {self.population}")
         return slots
+
+    def report(self, episode: int, values: Mapping[int, float]) -> tuple[int, ...]:
+        """Episode ``episode``'s value of each running slot of the pending ask (staged
+        evaluation); returns the slots to stop, ascending."""
+        if self._pending is None or not self.staged:
+            raise RuntimeError("report() needs a pending ask() of a staged optimiser")
+        running = {c for c in range(self.population) if c not in self._stopped}
+        if episode != self._rounds or not set(values) <= running:
+            raise RuntimeError(f"report() of episode {episode} for slots {sorted(values)}")
+        reported = {int(c): float(v) for c, v in sorted(values.items())}
+        if not all(math.isfinite(v) for v in reported.values()):
+            raise ValueError("report() takes finite values (a failed episode is not reported)")
+        stop = tuple(sorted({int(c) for c in self._report(episode, reported)}))
+        if not set(stop) <= set(values) or (values and len(stop) == len(values)):
+            raise AssertionError(f"{self.kind} stopped {stop} of the running {sorted(values)}")
+        self._rounds += 1
+        self._stopped.update(stop)
+        return stop
 
     def tell(
         self,
@@ -127,10 +173,12 @@ class Optimiser(ABC):
         if len(values) != len(genomes):
             raise ValueError(f"{len(genomes)} genomes but {len(values)} objectives")
         fronts = self._vectors(vectors, len(values))
-        for genome, value in zip(genomes, values, strict=True):
+        for c, (genome, value) in enumerate(zip(genomes, values, strict=True)):
+            if c in self._stopped:  # pruned: a prefix of its episodes, never the best
+                continue
             if self._best is None or value < self._best[1]:
                 self._best = (genome, value)
-        self._pending = None
+        self._pending, self._rounds, self._stopped = None, 0, set()
         if self.multi_objective:
             self._tell_front(list(genomes), fronts)
         else:
@@ -158,13 +206,16 @@ class Optimiser(ABC):
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: RNG state, best, algorithm state."""
         best = None if self._best is None else [self._best[0].to_list(), self._best[1]]
-        return {
+        state = {
             "kind": self.kind,
             "rng": self.rng.bit_generator.state,
             "best": best,
             "pending": None if self._pending is None else [g.to_list() for g in self._pending],
             "algorithm": self._state(),
         }
+        if self.staged:  # only then: every other optimiser's state is as before
+            state["rounds"], state["stopped"] = self._rounds, sorted(self._stopped)
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore a :meth:`state_dict` of an optimiser built with the same arguments."""
@@ -176,6 +227,8 @@ class Optimiser(ABC):
         self._best = None if best is None else (Genome.from_list(best[0], n), float(best[1]))
         pending = state["pending"]
         self._pending = None if pending is None else [Genome.from_list(g, n) for g in pending]
+        self._rounds = int(state.get("rounds", 0))
+        self._stopped = {int(c) for c in state.get("stopped", ())}
         self._load(state["algorithm"])
 
     @abstractmethod
@@ -190,6 +243,10 @@ class Optimiser(ABC):
     def _fresh_slots(self) -> tuple[int, ...]:
         """The fresh slots of the pending ask (:meth:`fresh_slots`); none by default."""
         return ()
+
+    def _report(self, episode: int, values: dict[int, float]) -> tuple[int, ...]:
+        """The slots to stop after ``episode`` (:meth:`report`; staged optimisers only)."""
+        raise NotImplementedError(f"{self.kind} does not stage its evaluations")
 
     def _tell_front(self, genomes: list[Genome], vectors: list[tuple[float, ...]]) -> None:
         """The algorithm's update from objective vectors (``multi_objective`` optimisers)."""

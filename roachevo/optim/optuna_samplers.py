@@ -17,6 +17,15 @@ We drive Optuna from outside (``study.ask`` / ``study.tell``) and never let it o
   ``max(1, worst - best)``, per objective, so a failure ranks last; a batch where every
   evaluation failed is told as failed trials, which the samplers skip.
 
+Pruning (``tpe`` and ``gp`` with ``noise_handling: true``): the sampler is staged
+(``roachevo.optim.base``). Each reported episode value joins its trial's intermediate values
+(step = episode index); after each round ``roachevo.optim.pruning.pruned`` asks Optuna's
+``WilcoxonPruner`` which running trials are worse than the batch's leader on their paired
+episodes, and those stop. A pruned trial enters the history as ``TrialState.PRUNED`` with its
+intermediate values and no value (TPE ranks it as worse than every complete trial,
+later-pruned first; GP fits complete trials only); a complete trial keeps its reported values
+too, so the history replays exactly. Failures are penalised among the unpruned trials only.
+
 Samplers (Optuna defaults unless stated): ``tpe`` = ``TPESampler(multivariate=True)`` (Bergstra
 et al. 2011; Falkner et al. 2018), ``gp`` = ``GPSampler`` (Gaussian-process Bayesian optimisation
 with log expected improvement), ``nsga2`` = ``NSGAIISampler(population_size=population)`` (Deb et
@@ -34,8 +43,9 @@ import numpy as np
 
 from roachevo.design.genome import Genome, reflect
 from roachevo.optim.base import Optimiser, SearchSpace, penalise_failures, register
+from roachevo.optim.pruning import pruned
 
-_COMPLETE, _FAIL = "complete", "fail"
+_COMPLETE, _FAIL, _PRUNED = "complete", "fail", "pruned"
 
 
 def _optuna() -> Any:
@@ -54,6 +64,11 @@ class _OptunaSampler(Optimiser):
         self.enqueued: dict[str, Any] | None = None  # the candidate, until first asked
         self.asked: list[dict[str, Any]] = []  # params + system attrs of the pending ask
         self.started = False
+
+    @property
+    def staged(self) -> bool:
+        """``noise_handling`` (``tpe``, ``gp``): episodes in rounds, WilcoxonPruner between."""
+        return bool(getattr(self.options, "noise_handling", False))
 
     @property
     def n_objectives(self) -> int:
@@ -89,14 +104,16 @@ class _OptunaSampler(Optimiser):
             study = optuna.create_study(directions=directions, sampler=self._sampler(seed))
         dists = self._distributions()
         state = optuna.trial.TrialState
+        states = {_COMPLETE: state.COMPLETE, _FAIL: state.FAIL, _PRUNED: state.PRUNED}
         study.add_trials(
             [
                 optuna.trial.create_trial(
-                    state=state.COMPLETE if t["state"] == _COMPLETE else state.FAIL,
+                    state=states[t["state"]],
                     values=t["values"],
                     params=t["params"],
                     distributions=dists,
                     system_attrs=t["system_attrs"],
+                    intermediate_values=dict(enumerate(t.get("intermediate", ()))),
                 )
                 for t in self.history
             ]
@@ -131,16 +148,32 @@ class _OptunaSampler(Optimiser):
             out.append(self._genome(entry["params"]))
         return out
 
+    def _report(self, episode: int, values: dict[int, float]) -> tuple[int, ...]:
+        for c, value in values.items():  # a new list: a state dict taken earlier stays as it was
+            self.asked[c]["intermediate"] = [*self.asked[c].get("intermediate", ()), value]
+        stop = pruned({c: self.asked[c]["intermediate"] for c in values})
+        for c in stop:
+            self.asked[c]["pruned"] = True
+        return tuple(sorted(stop))
+
     def _record(self, rows: list[list[float]] | None) -> None:
         for k, entry in enumerate(self.asked):
+            if entry.pop("pruned", False):
+                self.history.append({**entry, "values": None, "state": _PRUNED})
+                continue
             values = None if rows is None else [float(v) for v in rows[k]]
             state = _FAIL if rows is None else _COMPLETE
             self.history.append({**entry, "values": values, "state": state})
         self.asked = []
 
     def _tell(self, genomes: list[Genome], objectives: list[float]) -> None:
-        penalised = penalise_failures(objectives)
-        self._record(None if penalised is None else [[v] for v in penalised.tolist()])
+        kept = [v for v, e in zip(objectives, self.asked, strict=True) if not e.get("pruned")]
+        penalised = penalise_failures(kept)
+        if penalised is None:
+            self._record(None)
+            return
+        told = iter(penalised.tolist())  # a pruned trial's partial value is not told
+        self._record([[math.nan] if e.get("pruned") else [next(told)] for e in self.asked])
 
     def _tell_front(self, genomes: list[Genome], vectors: list[tuple[float, ...]]) -> None:
         columns = [penalise_failures([v[j] for v in vectors]) for j in range(self.n_objectives)]

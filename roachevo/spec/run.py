@@ -146,16 +146,56 @@ class _ModelBased(_Budget):
     )
 
 
-class TpeOptions(_ModelBased):
+class _Pruned(_ModelBased):
+    noise_handling: bool = Field(
+        False,
+        description=(
+            "Score each iteration's designs one episode per round and stop those that "
+            "optuna.pruners.WilcoxonPruner finds worse than the iteration's leader on the "
+            "same episodes (Wilcoxon 1945); needs varied, common episodes and "
+            "evaluation.episodes >= 5 (off = every design gets every episode)."
+        ),
+    )
+
+
+class TpeOptions(_Pruned):
     """Optuna's multivariate tree-structured Parzen estimator, one objective."""
 
     kind: Literal["tpe"] = Field("tpe", description="Optimiser kind.")
 
 
-class GpOptions(_ModelBased):
+class GpOptions(_Pruned):
     """Optuna's Gaussian-process Bayesian optimisation (log EI), one objective."""
 
     kind: Literal["gp"] = Field("gp", description="Optimiser kind.")
+
+
+# WilcoxonPruner (p < 0.1) can prune after 4 paired episodes at the earliest (the exact
+# one-sided p of n pairs is at least 2^-n; roachevo.optim.pruning): fewer episodes save none
+PRUNING_MIN_EPISODES = 5
+
+
+def pruning_problems(
+    optimiser: object, episodes: int, varied: bool, common: bool, pareto: bool
+) -> list[tuple[tuple[str, ...], str]]:
+    """Why ``noise_handling`` of ``tpe``/``gp`` has nothing to prune, as (location, message)."""
+    if not isinstance(optimiser, _Pruned) or not optimiser.noise_handling:
+        return []
+    if episodes < PRUNING_MIN_EPISODES:
+        message = (
+            f"prunes a design after 4 paired episodes at the earliest (WilcoxonPruner, "
+            f"p < 0.1): evaluation.episodes must be at least {PRUNING_MIN_EPISODES}, not "
+            f"{episodes}"
+        )
+    elif not varied:
+        message = "prunes on varied episodes, but no condition varies (add a conditions: section)"
+    elif not common:
+        message = "pairs an iteration's designs on the same episodes: needs common_conditions"
+    elif pareto:
+        message = "prunes on a scalar objective, not on objective.kind 'pareto'"
+    else:
+        return []
+    return [(("optimiser", "noise_handling"), message)]
 
 
 class MotpeOptions(_ModelBased):

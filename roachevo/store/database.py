@@ -21,7 +21,9 @@ is ``0x52455631`` ("REV1") and ``meta(key, value)`` holds ``schema_version``. Ta
            members TEXT (JSON list of {generation, iteration, candidate, genome, design,
            objective, metrics}))
 
-``evaluations`` holds each design's aggregate over its episodes (``evaluation.aggregate``);
+``evaluations`` holds each design's aggregate over its episodes (``evaluation.aggregate``;
+a search row with fewer ``seeds`` than ``evaluation.episodes`` and no failure is a design
+pruned after those episodes, ``roachevo/evolve/staged.py``);
 ``episodes`` (schema 3) holds every episode of it, enough to redraw any figure or recompute
 any aggregate without simulating again. ``fronts`` (schema 4) holds, for a pareto run, the
 non-dominated set of the search so far after each generation and its hypervolume
