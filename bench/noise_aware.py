@@ -138,10 +138,12 @@ def validations(run: RunDir) -> dict[str, Any]:
     from roachevo.backends.registry import make_backend
     from roachevo.evolve.candidates import distinct_best
     from roachevo.evolve.validation import validate
+    from roachevo.store import unpruned
 
     spec = run.loaded_spec().spec
     with run.database(readonly=True) as db:
-        rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
+        searched = unpruned(db.evaluations(role="search"), spec.evaluation.episodes)
+    rows = [(r.design, r.objective, r.generation) for r in searched]
     candidates = distinct_best(rows, spec.validation.top_k)
     out = {}
     with make_backend(spec, 1) as backend:

@@ -195,3 +195,18 @@ def test_noise_handling_with_one_episode_is_refused_in_one_line() -> None:
     quick += ["--set", "evaluation.episodes=8"]
     result = CliRunner().invoke(app, quick)
     assert result.exit_code == 2 and "no condition varies" in result.stderr
+
+
+def test_validation_and_atlases_never_pick_a_pruned_designs_partial_mean() -> None:
+    from roachevo.evolve.candidates import distinct_best
+    from roachevo.store import unpruned
+
+    run, _, rows = evolution()
+    run.run(2)
+    kept = unpruned(rows, EPISODES)
+    pruned = [r for r in rows if r not in kept]
+    assert pruned and all(len(r.seeds) < EPISODES and r.failure is None for r in pruned)
+    assert all(len(r.seeds) == EPISODES or r.failure is not None for r in kept)
+    best = distinct_best([(r.design.to_dict(), r.objective, 0) for r in kept], 3)
+    full = {r.design.to_dict()["height"] for r in kept}
+    assert all(c.design.to_dict()["height"] in full for c in best)

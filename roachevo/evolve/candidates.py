@@ -1,6 +1,7 @@
 """The designs a validation re-scores: the search's best distinct designs, or its front's.
 
-:func:`distinct_best` picks the ``top_k`` best distinct designs of a scalar search;
+:func:`distinct_best` picks the ``top_k`` best distinct designs of a scalar search (of the
+rows ``roachevo.store.unpruned`` keeps);
 :func:`front_candidates` thins a pareto search's final front. Both return :class:`Candidate`
 records for ``roachevo.evolve.validation.validate``.
 """

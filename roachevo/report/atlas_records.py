@@ -20,7 +20,7 @@ from roachevo.design.atlas import axes_of, elites, search_record
 from roachevo.design.genome import DesignSpace
 from roachevo.report.errors import ReportError
 from roachevo.sim.metrics import METRIC_UNITS
-from roachevo.store import Database, EvaluationRow, RunDir
+from roachevo.store import Database, EvaluationRow, RunDir, unpruned
 
 CELL_PREFIX = "cell:"
 _SHOWN = ("objective", "ci", "failures", "metrics", "vs_standard", "vs_best")
@@ -38,7 +38,8 @@ def _search_atlas(run: RunDir, db: Database) -> dict[str, Any] | None:
         return None
     space = DesignSpace.of(spec)
     axes = axes_of(spec.atlas, space, METRIC_UNITS)
-    return search_record(axes, elites(axes, space, db.evaluations(role="search")))
+    rows = unpruned(db.evaluations(role="search"), spec.evaluation.episodes)
+    return search_record(axes, elites(axes, space, rows))
 
 
 def atlas_summary(run: RunDir, db: Database) -> dict[str, Any] | None:

@@ -21,7 +21,7 @@ from roachevo.design.gene_table import display_genes, gene_defaults
 from roachevo.design.record import Design
 from roachevo.report.atlas_records import atlas_summary, is_cell_pick, pick_cell
 from roachevo.report.front_records import front_summary, is_front_pick, pick_member
-from roachevo.store import Database, EvaluationRow, RunDir, StoreError
+from roachevo.store import Database, EvaluationRow, RunDir, StoreError, unpruned
 from roachevo.store.manifest import result_versions
 
 
@@ -37,9 +37,10 @@ def _result(row: EvaluationRow | None) -> dict[str, Any] | None:
     }
 
 
-def best_row(db: Database, role: str = "search") -> EvaluationRow | None:
-    """The evaluation with the lowest finite objective (earliest on ties), or None."""
-    rows = [r for r in db.evaluations(role=role) if math.isfinite(r.objective)]
+def best_row(db: Database, role: str = "search", episodes: int = 0) -> EvaluationRow | None:
+    """The evaluation with the lowest finite objective (earliest on ties), or None; with
+    ``episodes``, of the rows that ran them all (a staged search's pruned rows left out)."""
+    rows = [r for r in unpruned(db.evaluations(role=role), episodes) if math.isfinite(r.objective)]
     return min(rows, key=lambda r: r.objective) if rows else None
 
 
@@ -56,7 +57,7 @@ def run_best_row(run: RunDir, db: Database) -> EvaluationRow | None:
         ]
         if rows:
             return min(rows, key=lambda r: r.objective)
-    return best_row(db)
+    return best_row(db, episodes=run.loaded_spec().spec.evaluation.episodes)
 
 
 def run_summary(run: RunDir) -> dict[str, Any]:
@@ -70,7 +71,8 @@ def run_summary(run: RunDir) -> dict[str, Any]:
         generations = db.generations()
         initial = db.evaluations(role="initial")
         standard = db.evaluations(role="standard")
-        search_best = _result(best_row(db))
+        episodes = run.loaded_spec().spec.evaluation.episodes
+        search_best = _result(best_row(db, episodes=episodes))
         if search_best is not None:
             search_best["source"] = "search"
         summary = {

@@ -19,7 +19,7 @@ from roachevo.evolve.validation import validate, validation_seeds
 from roachevo.sim.metrics import METRIC_UNITS
 from roachevo.spec.model import Spec
 from roachevo.spec.search import ParetoObjective
-from roachevo.store import Database, RunDir
+from roachevo.store import Database, RunDir, unpruned
 
 
 def run_validation(
@@ -37,7 +37,8 @@ def run_validation(
 
     k = top_k or spec.validation.top_k
     n = spec.validation.episodes if episodes is None else episodes
-    rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
+    searched = unpruned(db.evaluations(role="search"), spec.evaluation.episodes)
+    rows = [(r.design, r.objective, r.generation) for r in searched]
     fronts = db.fronts()
     search_hv = None
     if isinstance(spec.objective, ParetoObjective) and fronts:
@@ -74,7 +75,7 @@ def run_atlas(
     assert spec.atlas is not None
     space = DesignSpace.of(spec)
     axes = axes_of(spec.atlas, space, METRIC_UNITS)
-    found = elites(axes, space, db.evaluations(role="search"))
+    found = elites(axes, space, unpruned(db.evaluations(role="search"), spec.evaluation.episodes))
     n = spec.validation.episodes if episodes is None else episodes
     if bus is not None and backend is not None and found and n and spec.atlas.validate_elites:
         bus.emit(ValidationStarted(len(found) + 1, len(validation_seeds(spec, n))))

@@ -30,7 +30,7 @@ from roachevo.evolve.candidates import Candidate, distinct_best
 from roachevo.evolve.validation import validate
 from roachevo.spec.errors import SpecError, SpecProblem
 from roachevo.spec.loader import LoadedSpec, load_text
-from roachevo.store import RunDir
+from roachevo.store import RunDir, unpruned
 from roachevo.store.manifest import atomic_write
 
 MODEL_KEYS = (
@@ -90,7 +90,8 @@ def picks(run: RunDir, base: LoadedSpec, top_k: int | None) -> list[Candidate]:
             if d.get("role") == "search"
         ][: top_k or None]
     with run.database(readonly=True) as db:
-        rows = [(r.design, r.objective, r.generation) for r in db.evaluations(role="search")]
+        searched = unpruned(db.evaluations(role="search"), base.spec.evaluation.episodes)
+    rows = [(r.design, r.objective, r.generation) for r in searched]
     return distinct_best(rows, top_k or base.spec.validation.top_k)
 
 

@@ -11,6 +11,7 @@ from roachevo.store.database import (
     FrontRow,
     GenerationRow,
     open_readonly,
+    unpruned,
 )
 from roachevo.store.lock import RunLock
 from roachevo.store.manifest import STATUSES, StoreError
@@ -28,4 +29,5 @@ __all__ = [
     "StoreError",
     "is_run_dir",
     "open_readonly",
+    "unpruned",
 ]

@@ -47,7 +47,7 @@ import hashlib
 import json
 import math
 import sqlite3
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -94,6 +94,14 @@ _PROBLEMS = {
     14: "cannot open the database file",
     26: "not a SQLite database (corrupted, or not a roachevo file)",
 }
+
+
+def unpruned(rows: Sequence[Any], episodes: int) -> list[Any]:
+    """The evaluation rows that ran all ``episodes`` or failed: a staged search's pruned rows
+    (``roachevo.evolve.staged``: unfailed, fewer seeds) hold a mean over a prefix of their
+    episodes, which must not compete with complete ones for the best, validation or an atlas
+    cell."""
+    return [r for r in rows if r.failure is not None or len(r.seeds) >= episodes]
 
 
 @dataclass(frozen=True)
