@@ -49,6 +49,9 @@ PAIRS = ("hill_climb", "cmaes", "tpe", "gp", "reinforce")  # each: the option of
 # random numbers every design of an iteration meets the same episodes, so the population's mean
 # return is a per-episode baseline (Williams 1992) that removes the episodes' shared luck
 OPTION = {k: "noise_handling" for k in PAIRS} | {"reinforce": "baseline"}
+# episodes per design where a method needs more (pruning needs 4 paired episodes before it can
+# stop a design, and at least one left to save: roachevo.optim.pruning); both arms of the pair
+EPISODES = {"tpe": 6, "gp": 6}
 DEFAULTS: dict[str, Any] = {
     "seeds": 6,
     "generations": 4,
@@ -94,7 +97,7 @@ def overrides(kind: str, noise: bool, seed: int, a: argparse.Namespace) -> list[
         f"evolution.generations={a.generations}",
         f"optimiser={{kind: {kind}, population: {a.population}, iterations: {a.iterations}"
         + (f", {OPTION[kind]}: true}}" if noise else "}"),
-        f"evaluation.episodes={a.episodes}",
+        f"evaluation.episodes={max(a.episodes, EPISODES.get(kind, 0))}",
         "evaluation.backend=serial",
         f"validation.episodes={a.validation_episodes}",
         f"validation.top_k={a.top_k}",
