@@ -31,14 +31,13 @@ elite and the standard leg on the run's 32 held-out episodes) and writes
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import study_page  # bench/, beside this file
 
 from roachevo import stats
 from roachevo.paired import ALPHA, holm, paired_seeds, verdict
@@ -385,34 +384,14 @@ def section(numbers: dict[str, Any]) -> str:
 
 
 def write(numbers: dict[str, Any], out: Path) -> str:
-    (out / "data").mkdir(parents=True, exist_ok=True)
-    (out / "data" / "atlas.json").write_text(json.dumps(numbers, indent=1) + "\n")
-    page = out / "atlas.md"
-    text = page.read_text()
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + section(numbers) + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip("\n") + "\n\n## The atlas study\n\n" + section(numbers) + "\n"
-    page.write_text(text)
-    return f"wrote {out / 'data' / 'atlas.json'} and {page}"
+    return study_page.write(
+        numbers, out, "atlas", (BEGIN, END), section(numbers), "The atlas study", "The design atlas"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("study", nargs="?", default=str(ROOT / "studies" / "atlas"))
-    parser.add_argument("--out", default=str(ROOT / "docs"))
-    parser.add_argument("--from-json", metavar="JSON", help="restate a docs/data/atlas.json")
-    args = parser.parse_args(argv)
-    if args.from_json:
-        numbers = json.loads(Path(args.from_json).read_text())
-        if numbers.get("format") != FORMAT:
-            print(f"{args.from_json}: not an atlas study file", file=sys.stderr)
-            return 2
-    else:
-        numbers = collect(Path(args.study))
-    print(write(restate(numbers), Path(args.out)))
-    return 0
+    publish = lambda numbers, out: write(restate(numbers), out)  # noqa: E731
+    return study_page.main(argv, __doc__, ROOT / "studies" / "atlas", FORMAT, collect, publish)
 
 
 if __name__ == "__main__":

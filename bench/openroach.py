@@ -26,14 +26,13 @@ Each run searched a front of two metrics (the spec's ``objective.metrics``) and 
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import study_page  # bench/, beside this file
 import yaml
 
 from roachevo import stats
@@ -306,38 +305,20 @@ def section(numbers: dict[str, Any]) -> str:
 
 
 def write(numbers: dict[str, Any], out: Path) -> str:
-    (out / "data").mkdir(parents=True, exist_ok=True)
-    (out / "data" / "openroach.json").write_text(json.dumps(numbers, indent=1) + "\n")
-    page = out / "openroach.md"
-    text = (
-        page.read_text()
-        if page.is_file()
-        else "# OpenRoACH: the report's questions on the real drivetrain\n"
+    return study_page.write(
+        numbers,
+        out,
+        "openroach",
+        (BEGIN, END),
+        section(numbers),
+        "The study's numbers",
+        "OpenRoACH: the report's questions on the real drivetrain",
     )
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + section(numbers) + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip("\n") + "\n\n## The study's numbers\n\n" + section(numbers) + "\n"
-    page.write_text(text)
-    return f"wrote {out / 'data' / 'openroach.json'} and {page}"
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("study", nargs="?", default=str(ROOT / "studies" / "openroach"))
-    parser.add_argument("--out", default=str(ROOT / "docs"))
-    parser.add_argument("--from-json", metavar="JSON", help="restate a docs/data/openroach.json")
-    args = parser.parse_args(argv)
-    if args.from_json:
-        numbers = json.loads(Path(args.from_json).read_text())
-        if numbers.get("format") != FORMAT:
-            print(f"{args.from_json}: not an OpenRoACH study file", file=sys.stderr)
-            return 2
-    else:
-        numbers = collect(Path(args.study))
-    print(write(restate(numbers), Path(args.out)))
-    return 0
+    publish = lambda numbers, out: write(restate(numbers), out)  # noqa: E731
+    return study_page.main(argv, __doc__, ROOT / "studies" / "openroach", FORMAT, collect, publish)
 
 
 if __name__ == "__main__":
