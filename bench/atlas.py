@@ -39,7 +39,6 @@ from typing import Any
 import numpy as np
 import study_page  # bench/, beside this file
 
-from roachevo import stats
 from roachevo.paired import ALPHA, holm, paired_seeds, verdict
 from roachevo.spec.geometry import tip_volume
 
@@ -260,21 +259,9 @@ def _claim_verdict(test: dict[str, Any], adjusted: float | None, family: int) ->
 def restate(numbers: dict[str, Any]) -> dict[str, Any]:
     """Every statistic of the page from the collected numbers (also ``--from-json``)."""
     for group in numbers["groups"].values():
-        group["tests"] = compact(stats.json_ready(cell_tests(group)))
-    numbers["claims"] = compact(stats.json_ready(claim_tests(numbers)))
+        group["tests"] = study_page.compact(cell_tests(group))
+    numbers["claims"] = study_page.compact(claim_tests(numbers))
     return numbers
-
-
-def compact(value: Any) -> Any:
-    """Floats to 6 significant digits (the statistics; the runs' numbers are kept whole, so
-    ``--from-json`` derives the same statistics again)."""
-    if isinstance(value, float):
-        return float(f"{value:.6g}")
-    if isinstance(value, dict):
-        return {k: compact(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [compact(v) for v in value]
-    return value
 
 
 # -- the page ----------------------------------------------------------------------------------

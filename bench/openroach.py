@@ -35,7 +35,6 @@ import numpy as np
 import study_page  # bench/, beside this file
 import yaml
 
-from roachevo import stats
 from roachevo.paired import paired_seeds, verdict
 from roachevo.report.compare_fronts import hypervolume_under
 
@@ -192,20 +191,9 @@ def scenario_tests(scenario: dict[str, Any]) -> dict[str, Any]:
 
 def restate(numbers: dict[str, Any]) -> dict[str, Any]:
     numbers["tests"] = {
-        name: compact(stats.json_ready(scenario_tests(s)))
-        for name, s in numbers["scenarios"].items()
+        name: study_page.compact(scenario_tests(s)) for name, s in numbers["scenarios"].items()
     }
     return numbers
-
-
-def compact(value: Any) -> Any:
-    if isinstance(value, float):
-        return float(f"{value:.6g}")
-    if isinstance(value, dict):
-        return {k: compact(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [compact(v) for v in value]
-    return value
 
 
 # -- the page ----------------------------------------------------------------------------------

@@ -15,6 +15,24 @@ from typing import Any
 Numbers = dict[str, Any]
 
 
+def compact(value: Any) -> Any:
+    """JSON-ready statistics, floats to 6 significant digits (the runs' own numbers are kept
+    whole, so ``--from-json`` derives the same statistics again)."""
+    from roachevo.stats import json_ready
+
+    return _six(json_ready(value))
+
+
+def _six(value: Any) -> Any:
+    if isinstance(value, float):
+        return float(f"{value:.6g}")
+    if isinstance(value, dict):
+        return {k: _six(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_six(v) for v in value]
+    return value
+
+
 def write(
     numbers: Numbers,
     out: Path,
