@@ -52,8 +52,10 @@ OPTION = {k: "noise_handling" for k in PAIRS} | {"reinforce": "baseline"}
 # episodes per design where a method needs more (pruning needs 4 paired episodes before it can
 # stop a design, and at least one left to save: roachevo.optim.pruning); both arms of the pair
 EPISODES = {"tpe": 6, "gp": 6}
+# 8 seeds: a scenario's 4 pairs are one Holm family, and with n seeds the exact signed-rank
+# test reaches at best 2 / 2^n, so 4 x 2 / 2^n < 0.05 needs n >= 8 (6 seeds: at best 0.125)
 DEFAULTS: dict[str, Any] = {
-    "seeds": 6,
+    "seeds": 8,
     "generations": 4,
     "population": 8,
     "iterations": 4,
@@ -178,7 +180,7 @@ def pair_tests(results: dict[str, Any]) -> dict[str, Any]:
     the validated best's held-out objective, Holm over the scenario's pairs; the CPU ratio."""
     import numpy as np
 
-    from roachevo.paired import holm, paired_seeds, verdict
+    from roachevo.paired import ALPHA, holm, paired_seeds, verdict
 
     out: dict[str, Any] = {}
     for scenario, arms in results["runs"].items():
@@ -198,7 +200,14 @@ def pair_tests(results: dict[str, Any]) -> dict[str, Any]:
         family = f"Holm over the {len(tests)} pairs of {scenario}"
         for t, adjusted in zip(tests.values(), holm([t["p"] for t in tests.values()]), strict=True):
             t["p_adjusted"], t["family"] = adjusted, family
-            t["verdict"] = verdict(t.pop("_r"), adjusted, reference=t["reference"])
+            result = t.pop("_r")
+            # Holm's first step is m x p: a family the seeds cannot pass decides nothing
+            reachable = result.min_p is not None and result.min_p * len(tests) < ALPHA
+            t["verdict"] = (
+                verdict(result, adjusted, reference=t["reference"])
+                if reachable
+                else "too few seeds to tell"
+            )
         out[scenario] = tests
     return out
 
