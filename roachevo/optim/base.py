@@ -206,7 +206,7 @@ class Optimiser(ABC):
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: RNG state, best, algorithm state."""
         best = None if self._best is None else [self._best[0].to_list(), self._best[1]]
-        state = {
+        state: dict[str, Any] = {
             "kind": self.kind,
             "rng": self.rng.bit_generator.state,
             "best": best,
