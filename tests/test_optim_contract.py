@@ -61,10 +61,17 @@ def tell(opt: Optimiser, genomes: list[Genome], values: list[float]) -> None:
     opt.tell(genomes, values, list(zip(values, second, strict=True)))
 
 
-def options(case: str, population: int = 6, iterations: int = 3) -> Any:
+SMALL = {"gp": 4}
+"""Population of the shared tests where a method's trials are slow: 4 x 3 GP trials a
+generation are 10 random ones and 2 of the model (a fit and an acquisition search each, about
+0.4 s), so the model's path is played in every generation at a third of 6 x 3's cost."""
+
+
+def options(case: str, population: int | None = None, iterations: int = 3) -> Any:
     """The spec's options of a case: defaults (or the variant's) except the budget."""
     kind, extra = VARIANTS.get(case, (case, {}))
-    budget = {"population": population, "iterations": iterations}
+    size = population if population is not None else SMALL.get(case, 6)
+    budget = {"population": size, "iterations": iterations}
     return ADAPTER.validate_python({"kind": kind, **extra, **budget})
 
 
