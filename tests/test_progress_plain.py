@@ -105,6 +105,22 @@ def test_plain_lines_are_throttled_and_the_last_generation_always_shows() -> Non
     ]
 
 
+def test_a_raced_validation_says_up_to_its_episodes() -> None:
+    clock = Clock()
+    shown, buffer = display(clock)
+    with shown:
+        shown(RunStarted(0, 1, 4, DESIGN))
+        shown(finished(0))
+        shown(ValidationStarted(6, 32, racing=True))
+    assert (
+        buffer.getvalue()
+        .splitlines()[-1]
+        .startswith(
+            "exp: gen 1/1, racing 6 designs on up to 32 held-out episodes (not search budget)"
+        )
+    )
+
+
 def test_a_run_that_stops_early_still_shows_its_last_generation() -> None:
     clock = Clock()
     shown, buffer = display(clock)

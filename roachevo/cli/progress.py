@@ -118,8 +118,10 @@ class ProgressDisplay:
             self._progress.update(self._task, completed=event.generation + 1, status=status)
             self._finished_generation(event.generation + 1, status)
         elif isinstance(event, ValidationStarted):
+            what = "racing" if event.racing else "validating"
+            upto = "up to " if event.racing else ""
             status = (
-                f"validating {event.designs} designs on {event.episodes} held-out episodes "
+                f"{what} {event.designs} designs on {upto}{event.episodes} held-out episodes "
                 "(not search budget)"
             )
             self._progress.update(self._task, status=status)

@@ -60,10 +60,12 @@ class GenerationFinished:
 
 @dataclass(frozen=True)
 class ValidationStarted:
-    """Held-out validation of ``designs`` designs on ``episodes`` episodes each begins."""
+    """Held-out validation of ``designs`` designs on ``episodes`` episodes each begins (a race:
+    on up to ``episodes`` each)."""
 
     designs: int
     episodes: int
+    racing: bool = False
 
 
 Event = RunStarted | GenerationStarted | EvaluationsDone | GenerationFinished | ValidationStarted

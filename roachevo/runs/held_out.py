@@ -47,7 +47,10 @@ def run_validation(
     else:
         candidates = distinct_best(rows, k)
     if bus is not None:
-        bus.emit(ValidationStarted(len(candidates) + 1, len(validation_seeds(spec, n))))
+        seeds = len(validation_seeds(spec, n))
+        pareto = isinstance(spec.objective, ParetoObjective)
+        races = spec.validation.racing and seeds > 1 and not pareto  # as validate() decides
+        bus.emit(ValidationStarted(len(candidates) + 1, seeds, races))
     result = validate(
         spec, backend, candidates, n, search_hypervolume=search_hv, racing=spec.validation.racing
     )
